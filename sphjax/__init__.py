@@ -1,0 +1,17 @@
+"""sphjax: differentiable multi-phase SPH for surface tension and contact lines (JAX).
+
+    import sphjax
+    scene = sphjax.scenes.periodic_drop(radius=0.25, dx=1/40)
+    result = sphjax.simulate(scene, t_end=1.0)
+"""
+import jax
+
+jax.config.update("jax_enable_x64", True)  # float64 available; each scene picks its dtype
+
+from . import observables, scenes, theory  # noqa: E402
+from .model import Domain, Model, Params, Particles, Scene, State  # noqa: E402
+from .simulate import Result, SimulationError, simulate  # noqa: E402
+
+__version__ = "0.1.0"
+__all__ = ["Domain", "Model", "Params", "Particles", "Scene", "State", "Result", "SimulationError",
+           "simulate", "scenes", "observables", "theory", "__version__"]

@@ -1,0 +1,61 @@
+"""Smoothing kernels. The quintic spline of Morris et al. (1997), cutoff 3h.
+
+With q = r/h:
+
+    w(q) = (3-q)^5 - 6 (2-q)^5 + 15 (1-q)^5    0 <= q < 1
+         = (3-q)^5 - 6 (2-q)^5                  1 <= q < 2
+         = (3-q)^5                              2 <= q < 3
+         = 0                                    q >= 3
+    W(r, h) = α_d w(r/h),   dW/dr = (α_d / h) w'(r/h)
+
+with the exact normalisation ∫ W dV = 1: α_1 = 1/(120 h), α_2 = 7/(478 π h²),
+α_3 = 1/(120 π h³) (METHOD.md §1; the often-quoted 3/(359 π h³) is 0.28 % too large).
+"""
+from __future__ import annotations
+
+import math
+
+import jax.numpy as jnp
+
+CUTOFF_RATIO = 3.0
+
+
+def quintic_normalisation(dim: int, h: float) -> float:
+    """α_d of the quintic spline for dimension ``dim`` and smoothing length ``h``."""
+    factors = {1: 1.0 / 120.0, 2: 7.0 / (478.0 * math.pi), 3: 1.0 / (120.0 * math.pi)}
+    if dim not in factors:
+        raise ValueError(f"dim must be 1, 2 or 3, got {dim}")
+    return factors[dim] / h**dim
+
+
+def _pieces(q):
+    """(3-q)_+, (2-q)_+, (1-q)_+ : the three truncated terms of the spline."""
+    return (jnp.clip(3.0 - q, 0.0), jnp.clip(2.0 - q, 0.0), jnp.clip(1.0 - q, 0.0))
+
+
+def quintic_w(r, h: float, dim: int):
+    """W(r, h) of the quintic spline."""
+    a, b, c = _pieces(r / h)
+    return quintic_normalisation(dim, h) * (a**5 - 6.0 * b**5 + 15.0 * c**5)
+
+
+def quintic_dwdr(r, h: float, dim: int):
+    """dW/dr of the quintic spline (<= 0)."""
+    a, b, c = _pieces(r / h)
+    return quintic_normalisation(dim, h) / h * (-5.0 * a**4 + 30.0 * b**4 - 75.0 * c**4)
+
+
+def quintic_f(r, h: float, dim: int):
+    """F(r) = (1/r) dW/dr, finite as r → 0 (limit w''(0) α_d / h²).
+
+    ∇_i W_ij = F(r_ij) x_ij. Implemented as a polynomial in q divided by q, with the q → 0
+    limit taken analytically so that neither the value nor its gradient is NaN at r = 0.
+    """
+    q = r / h
+    small = q < 1e-6
+    q_safe = jnp.where(small, 1.0, q)
+    a, b, c = _pieces(q_safe)
+    f = (-5.0 * a**4 + 30.0 * b**4 - 75.0 * c**4) / q_safe
+    # w''(0) = 20*27 - 180*8 + 300*1 = -600 ;  F(0) = α w''(0) / h^2
+    f = jnp.where(small, -600.0, f)
+    return quintic_normalisation(dim, h) / h**2 * f

@@ -1,0 +1,230 @@
+"""The data of a simulation: `State`, `Particles`, `Params`, `Model`, `Domain`, `Scene`.
+
+* `State`     — what changes every step (positions, velocities, ...). A pytree.
+* `Particles` — per-particle constants (phase id, mass, wall mask). A pytree of arrays.
+* `Params`    — the physical coefficients a user sweeps or differentiates (σ matrix,
+  densities, viscosities, p0, χ, gravity, dt). A pytree: `jax.vmap` / `jax.grad` act on it.
+* `Model`     — static, hashable choices (dimension, number of phases, kernel width, which
+  terms exist, precision). A `jit` static argument: a term the model leaves out is absent
+  from the compiled step, not multiplied by zero.
+* `Domain`    — the box and which axes are periodic.
+
+Phases are numbered 1..P for users (``sigma_12``) and 0..P-1 in arrays; the wall phase has
+index P in the σ matrix, so ``sigma[0, P]`` is σ¹ʷ.
+"""
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+CONTACT_LINE_TREATMENTS = ("none", "image")
+WALL_STRESS_VARIANTS = ("0", "A", "B")
+DTYPES = ("float32", "float64")
+
+
+def _pytree(cls):
+    """Register a frozen dataclass whose fields are all pytree children."""
+    fields = [f.name for f in dataclasses.fields(cls)]
+    return jax.tree_util.register_dataclass(cls, data_fields=fields, meta_fields=[])
+
+
+@_pytree
+@dataclasses.dataclass(frozen=True)
+class State:
+    """Dynamic state. Shapes: position/velocity/acceleration ``[N, d]``; density/pressure ``[N]``.
+
+    ``density`` and ``pressure`` are those of the last force evaluation (wall particles carry
+    their extrapolated pressure), kept for output and observables.
+    """
+
+    position: jax.Array
+    velocity: jax.Array
+    acceleration: jax.Array
+    density: jax.Array
+    pressure: jax.Array
+    time: jax.Array
+
+    def replace(self, **kw) -> "State":
+        return dataclasses.replace(self, **kw)
+
+
+@_pytree
+@dataclasses.dataclass(frozen=True)
+class Particles:
+    """Per-particle constants: ``phase`` (int, 0..P-1 fluid, P for walls), ``mass``, ``is_wall``."""
+
+    phase: jax.Array
+    mass: jax.Array
+    is_wall: jax.Array
+
+    @property
+    def n(self) -> int:
+        return int(self.phase.shape[0])
+
+
+def _phase_index(label: str, n_phases: int) -> int:
+    if label == "w":
+        return n_phases
+    k = int(label) - 1
+    if not 0 <= k < n_phases:
+        raise ValueError(f"phase '{label}' does not exist: phases are 1..{n_phases} and 'w'")
+    return k
+
+
+def sigma_indices(name: str, n_phases: int) -> tuple[int, int]:
+    """``"sigma_12"`` -> (0, 1); ``"sigma_1w"`` -> (0, P). Raises ValueError on bad names."""
+    if not name.startswith("sigma_") or len(name) != 8:
+        raise ValueError(f"'{name}' is not a surface-tension name (expected e.g. sigma_12, sigma_1w)")
+    a, b = _phase_index(name[6], n_phases), _phase_index(name[7], n_phases)
+    if a == b:
+        raise ValueError(f"'{name}': a phase has no surface tension with itself")
+    return a, b
+
+
+@_pytree
+@dataclasses.dataclass(frozen=True)
+class Params:
+    """Physical coefficients (all arrays, all differentiable).
+
+    sigma   ``[P+1, P+1]`` symmetric surface-tension matrix, zero diagonal, index P = wall.
+    rho0    ``[P]`` reference densities.        eta  ``[P]`` dynamic viscosities.
+    p0      Tait reference pressure (common).   chi  background pressure χ (common).
+    gravity ``[d]`` body force per unit mass.   dt   time step.
+
+    Named accessors follow the paper: ``params.sigma_12``, ``params.sigma_1w``,
+    ``params.sigma_2w``; ``params.replace(sigma_1w=0.5)`` keeps the matrix symmetric.
+    """
+
+    sigma: jax.Array
+    rho0: jax.Array
+    eta: jax.Array
+    p0: jax.Array
+    chi: jax.Array
+    gravity: jax.Array
+    dt: jax.Array
+
+    @property
+    def n_phases(self) -> int:
+        return int(self.rho0.shape[-1])
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("sigma_"):
+            i, j = sigma_indices(name, self.n_phases)
+            return self.sigma[..., i, j]
+        raise AttributeError(name)
+
+    def replace(self, **kw) -> "Params":
+        """Return a copy with fields or named σ entries (``sigma_1w=...``) replaced."""
+        sigma = kw.pop("sigma", self.sigma)
+        for name in [k for k in kw if k.startswith("sigma_")]:
+            i, j = sigma_indices(name, self.n_phases)
+            value = jnp.asarray(kw.pop(name), dtype=sigma.dtype)
+            sigma = sigma.at[..., i, j].set(value).at[..., j, i].set(value)
+        return dataclasses.replace(self, sigma=sigma, **kw)
+
+
+@dataclasses.dataclass(frozen=True)
+class Domain:
+    """Axis-aligned box ``[lo, hi)``; ``periodic[a]`` wraps axis a. Walls are particles, not box faces."""
+
+    lo: tuple[float, ...]
+    hi: tuple[float, ...]
+    periodic: tuple[bool, ...]
+
+    @property
+    def dim(self) -> int:
+        return len(self.lo)
+
+    @property
+    def length(self) -> tuple[float, ...]:
+        return tuple(h - l for l, h in zip(self.lo, self.hi))
+
+
+@dataclasses.dataclass(frozen=True)
+class Model:
+    """Static choices; hashable, used as a `jit` static argument.
+
+    dim            spatial dimension (2 or 3).
+    n_phases       number of fluid phases P.
+    dx, h          initial spacing and smoothing length (cutoff 3h).
+    domain         the `Domain`.
+    walls          wall particles exist (wall BC, wall phase in the σ matrix).
+    gravity        a body-force term exists.
+    surface_tension  the CSS surface stress exists.
+    contact_line   "none" (Hu & Adams 2006) or "image" (Adami, Hu & Adams image phase).
+    wall_stress    "0", "A" or "B": which surface stress wall particles carry (METHOD.md §7.2).
+    no_slip        no-slip (True) or free-slip (False) walls.
+    dtype          "float32" or "float64".
+    skin           neighbour-list skin (dr_threshold) in units of dx.
+    """
+
+    dim: int
+    n_phases: int
+    dx: float
+    h: float
+    domain: Domain
+    walls: bool = False
+    gravity: bool = False
+    surface_tension: bool = True
+    contact_line: str = "none"
+    wall_stress: str = "B"
+    no_slip: bool = True
+    dtype: str = "float64"
+    skin: float = 0.5
+    gamma: float = 7.0
+
+    def __post_init__(self):
+        if self.dim not in (1, 2, 3):
+            raise ValueError(f"dim must be 1, 2 or 3, got {self.dim}")
+        if self.dim != self.domain.dim:
+            raise ValueError(f"dim={self.dim} but the domain has {self.domain.dim} axes")
+        if self.contact_line not in CONTACT_LINE_TREATMENTS:
+            raise ValueError(f"contact_line must be one of {CONTACT_LINE_TREATMENTS}, got {self.contact_line!r}")
+        if self.wall_stress not in WALL_STRESS_VARIANTS:
+            raise ValueError(f"wall_stress must be one of {WALL_STRESS_VARIANTS}, got {self.wall_stress!r}")
+        if self.dtype not in DTYPES:
+            raise ValueError(f"dtype must be one of {DTYPES}, got {self.dtype!r}")
+        if not self.dx > 0 or not self.h > 0:
+            raise ValueError(f"dx and h must be > 0, got dx={self.dx}, h={self.h}")
+        if self.contact_line == "image" and not self.walls:
+            raise ValueError("contact_line='image' needs walls")
+
+    @property
+    def cutoff(self) -> float:
+        return 3.0 * self.h
+
+    @property
+    def float_dtype(self):
+        return jnp.float64 if self.dtype == "float64" else jnp.float32
+
+    def replace(self, **kw) -> "Model":
+        return dataclasses.replace(self, **kw)
+
+
+@dataclasses.dataclass(frozen=True)
+class Scene:
+    """Everything a run needs: initial `State`, `Particles`, `Params`, `Model`, and ``info``.
+
+    ``info`` holds the builder's name and keyword arguments plus geometry the observables use
+    (e.g. drop centre and radius, wall position). Scenes build inputs; they never run anything.
+    """
+
+    state: State
+    particles: Particles
+    params: Params
+    model: Model
+    info: dict
+
+    @property
+    def name(self) -> str:
+        return self.info.get("name", "scene")
+
+    def replace(self, **kw) -> "Scene":
+        return dataclasses.replace(self, **kw)
+
+    def fluid_mask(self) -> np.ndarray:
+        return ~np.asarray(self.particles.is_wall)

@@ -1,0 +1,127 @@
+"""Neighbours: the one place that knows jax-md's partition API and the pair format.
+
+Pairs are held in jax-md's Dense format, ``idx[N, K]`` with padding index N. Every physics
+term reads pairs through `Pairs` (built once per force evaluation by `pair_geometry`) and
+reduces them with `Pairs.sum`, so switching the pair format is a change in this file only.
+"""
+from __future__ import annotations
+
+import dataclasses
+import functools
+
+import jax
+import jax.numpy as jnp
+from jax_md import partition
+
+from .kernels import quintic_f, quintic_w
+from .model import Domain, Model
+
+
+def displacement_fn(domain: Domain):
+    """x_a − x_b with the minimum-image convention on periodic axes only."""
+    length = jnp.asarray(domain.length)
+    periodic = jnp.asarray(domain.periodic)
+
+    def displacement(ra, rb, **unused_kwargs):  # jax-md passes keyword arguments through
+        d = ra - rb
+        return jnp.where(periodic, d - length * jnp.round(d / length), d)
+
+    return displacement
+
+
+def shift_fn(domain: Domain):
+    """x + dx, wrapped back into [lo, hi) on periodic axes."""
+    lo, length = jnp.asarray(domain.lo), jnp.asarray(domain.length)
+    periodic = jnp.asarray(domain.periodic)
+
+    def shift(x, dx):
+        y = x + dx
+        return jnp.where(periodic, lo + jnp.mod(y - lo, length), y)
+
+    return shift
+
+
+@dataclasses.dataclass(frozen=True)
+class NeighbourSearch:
+    """jax-md's neighbour-list functions for a model; positions are taken relative to lo."""
+
+    model: Model
+    capacity_multiplier: float = 1.25
+
+    @functools.cached_property
+    def _fns(self):
+        m = self.model
+        return partition.neighbor_list(
+            displacement_fn(m.domain),
+            jnp.asarray(m.domain.length),
+            r_cutoff=m.cutoff,
+            dr_threshold=m.skin * m.dx,
+            capacity_multiplier=self.capacity_multiplier,
+            format=partition.Dense,
+        )
+
+    def _local(self, position):
+        return position - jnp.asarray(self.model.domain.lo, dtype=position.dtype)
+
+    def allocate(self, position, extra_capacity: int = 0):
+        """Build a new list on the host (not jittable: its capacity is a Python int)."""
+        return self._fns.allocate(self._local(position), extra_capacity=extra_capacity)
+
+    def update(self, position, nbrs):
+        """Jittable update; rebuilds only once a particle moved more than skin/2."""
+        return self._fns.update(self._local(position), nbrs)
+
+
+def overflowed(nbrs) -> jax.Array:
+    return nbrs.did_buffer_overflow
+
+
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass(frozen=True)
+class Pairs:
+    """Geometry of all neighbour pairs (i, j) for one force evaluation.
+
+    idx ``[N, K]`` neighbour index j (N = padding); listed ``[N, K]`` marks real list entries
+    (which reach out to cutoff + skin), mask those inside the cutoff; x_ij ``[N, K, d]`` and
+    r ``[N, K]`` are set for listed pairs; w = W(r_ij), f = F(r_ij) = (1/r) dW/dr so that
+    ∇_i W_ij = f x_ij, both zero outside the mask.
+    """
+
+    idx: jax.Array
+    listed: jax.Array
+    mask: jax.Array
+    x_ij: jax.Array
+    r: jax.Array
+    w: jax.Array
+    f: jax.Array
+
+    def gather(self, a):
+        """Value of per-particle array ``a`` at each neighbour j: ``[N, K, ...]``."""
+        return a[self.idx]
+
+    def sum(self, a):
+        """Σ_j a_ij over the neighbours of each i (``a`` is ``[N, K, ...]``, already masked)."""
+        return jnp.sum(a, axis=1)
+
+    def replace_f(self, f) -> "Pairs":
+        return dataclasses.replace(self, f=f)
+
+    def grad_w(self):
+        """∇_i W_ij = F_ij x_ij, ``[N, K, d]``."""
+        return self.f[..., None] * self.x_ij
+
+
+def pair_geometry(position, nbrs, model: Model) -> Pairs:
+    """Pair vectors, distances and kernel values for the current neighbour list."""
+    idx = nbrs.idx
+    n = position.shape[0]
+    listed = idx < n
+    disp = displacement_fn(model.domain)
+    x_ij = jnp.where(listed[..., None], disp(position[:, None, :], position[idx]), 0.0)
+    r2 = jnp.sum(x_ij**2, axis=-1)
+    nonzero = r2 > 0
+    r = jnp.where(nonzero, jnp.sqrt(jnp.where(nonzero, r2, 1.0)), 0.0)
+    mask = listed & (r < model.cutoff)
+    w = jnp.where(mask, quintic_w(r, model.h, model.dim), 0.0)
+    f = jnp.where(mask, quintic_f(r, model.h, model.dim), 0.0)
+    return Pairs(idx=idx, listed=listed, mask=mask, x_ij=x_ij, r=r, w=w, f=f)

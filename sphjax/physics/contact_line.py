@@ -1,0 +1,76 @@
+"""The contact-line stress condition of Adami, Hu & Adams: wall particles take an image phase.
+
+`image_phase` gives every wall particle the phase of its nearest fluid particle; the fluid–fluid
+colour gradient then counts wall particles of image phase l as phase l, which continues the
+fluid–fluid interface through the wall and balances the stress at the triple point
+(paper §III; METHOD.md §7.2). `stress_coefficients` assembles who feels which stress.
+"""
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from ..model import Model, Params, Particles
+from ..neighbours import Pairs
+
+NO_IMAGE = -1
+
+
+def image_phase(pairs: Pairs, particles: Particles, search_radius: float):
+    """Phase of the nearest fluid neighbour (within ``search_radius``) of each wall particle.
+
+    Fluid particles keep their own phase; a wall particle with no fluid particle in reach gets
+    `NO_IMAGE`. Ties in distance go to the first neighbour in list order (deterministic).
+    The search reaches a little beyond the kernel cutoff (``search_radius`` = cutoff + skin/2,
+    which the skin list holds exactly) so that the deepest wall row still finds the fluid.
+    """
+    fluid_j = pairs.listed & ~pairs.gather(particles.is_wall) & (pairs.r < search_radius)
+    distance = jnp.where(fluid_j, pairs.r, jnp.inf)
+    nearest = jnp.argmin(distance, axis=1)
+    nearest_phase = particles.phase[jnp.take_along_axis(pairs.idx, nearest[:, None], axis=1)[:, 0]]
+    wall_image = jnp.where(jnp.any(fluid_j, axis=1), nearest_phase, NO_IMAGE)
+    return jnp.where(particles.is_wall, wall_image, particles.phase)
+
+
+def colour_channels(particles: Particles, image, model: Model):
+    """C_j^t for the colour channels of the model, ``[N, T]``.
+
+    Channels: real fluid of phase l (l < P); with the image method, wall particles of image
+    phase l (P + l); with walls, every wall particle (last channel).
+    """
+    P = model.n_phases
+    fluid = ~particles.is_wall
+    channels = [jax.nn.one_hot(jnp.where(fluid, particles.phase, NO_IMAGE), P)]
+    if model.contact_line == "image":
+        channels.append(jax.nn.one_hot(jnp.where(fluid, NO_IMAGE, image), P))
+    if model.walls:
+        channels.append(particles.is_wall[:, None])
+    return jnp.concatenate(channels, axis=1).astype(jnp.result_type(float))
+
+
+def stress_coefficients(channel_gradients, particles: Particles, image, params: Params, model: Model):
+    """Gradients and σ-weights whose `surface_stress` is Π_i, per METHOD.md §7.2.
+
+    Fluid particle of phase k:  Σ_l σ^{kl} S(∇C^{l}_ff) + σ^{kw} S(∇C^{w}),
+    where ∇C_ff^l counts real phase-l fluid plus (image method) walls of image phase l.
+    Wall particle, variant "A": Σ_l σ^{wl} S(∇C^l_real); "B": A + Σ_l σ^{img,l} S(∇C^l_ff);
+    "0": no stress. Returns ``(gradients[N, T', d], coefficients[N, T'])``.
+    """
+    P = model.n_phases
+    real = channel_gradients[:, :P]
+    ff = real + channel_gradients[:, P : 2 * P] if model.contact_line == "image" else real
+    row = params.sigma[particles.phase]  # [N, P+1]: σ^{k,·} for fluid, σ^{w,·} for walls
+    if not model.walls:
+        return ff, row[:, :P]
+    fluid = ~particles.is_wall[:, None]
+    wall_grad = channel_gradients[:, -1:]
+    if model.wall_stress == "0":
+        return jnp.concatenate([ff, wall_grad], 1), jnp.where(fluid, row, 0.0)
+    coeff_ff = jnp.where(fluid, row[:, :P], 0.0)
+    coeff_real = jnp.where(fluid, 0.0, row[:, :P])
+    if model.wall_stress == "B":
+        image_row = jnp.where((image >= 0)[:, None], params.sigma[jnp.clip(image, 0, P - 1), :P], 0.0)
+        coeff_ff = coeff_ff + jnp.where(fluid, 0.0, image_row)
+    coeff_wall = jnp.where(fluid, row[:, P:], 0.0)
+    return (jnp.concatenate([ff, real, wall_grad], 1),
+            jnp.concatenate([coeff_ff, coeff_real, coeff_wall], 1))

@@ -1,0 +1,78 @@
+"""Accelerations of fluid particles: Hu & Adams (2006) pressure, viscous and surface-stress terms.
+
+For every fluid particle i, with S_i = −p_i I + Π_i the total particle stress (METHOD.md §4):
+
+    dv_i/dt = g + (1/m_i) Σ_j (V_i² S_i + V_j² S_j) · ∇_i W_ij
+                + (1/m_i) Σ_j η̄_ij (V_i² + V_j²) F_ij v_ij ,   η̄_ij = 2 η_i η_j/(η_i + η_j)
+
+Each pair term times m_i is antisymmetric in i ↔ j, so linear momentum is conserved exactly
+between fluid particles. Wall neighbours enter with their extrapolated pressure, ghost velocity
+(no-slip) and η_j → η_i (`walls`). Wall particles themselves get zero acceleration.
+"""
+from __future__ import annotations
+
+import jax.numpy as jnp
+
+from ..model import Model, Params, Particles
+from ..neighbours import Pairs, pair_geometry
+from . import contact_line, density, surface, walls
+
+
+def stress_divergence(pairs: Pairs, stress, volume):
+    """Σ_j (V_i² S_i + V_j² S_j) · ∇_i W_ij for particle stresses ``stress[N, d, d]``."""
+    grad_w = pairs.grad_w()
+    own = jnp.einsum("nab,nb->na", (volume**2)[:, None, None] * stress, pairs.sum(grad_w))
+    vs = pairs.gather((volume**2)[:, None, None] * stress)  # [N, K, d, d]
+    return own + jnp.einsum("nkab,nkb->na", vs, grad_w)
+
+
+def viscous_force(pairs: Pairs, velocity, volume, eta, is_wall):
+    """Σ_j η̄_ij (V_i² + V_j²) F_ij v_ij with η̄ = η_i for wall neighbours."""
+    eta_j = pairs.gather(eta)
+    eta_i = eta[:, None]
+    eta_bar = jnp.where(pairs.gather(is_wall), eta_i, 2.0 * eta_i * eta_j / (eta_i + eta_j))
+    coef = eta_bar * ((volume**2)[:, None] + pairs.gather(volume**2)) * pairs.f
+    v_ij = velocity[:, None, :] - pairs.gather(velocity)
+    return pairs.sum(coef[..., None] * v_ij)
+
+
+def acceleration(position, velocity, nbrs, particles: Particles, params: Params, model: Model):
+    """dv/dt of every particle (zero on walls) and the density and pressure it used.
+
+    Implements the force evaluation of METHOD.md §9 steps 3–6: density summation, EOS, wall
+    extrapolation, image phases, colour gradients and stress, then the momentum equation.
+    """
+    pairs = pair_geometry(position, nbrs, model)
+    sigma_n = density.number_density(pairs, model)
+    volume = density.particle_volume(sigma_n, particles, model)
+    rho = density.density_summation(sigma_n, particles)
+    pressure = density.tait_pressure(rho, density.phase_reference_density(particles, params), params, model)
+    v_eff = velocity
+    if model.walls:
+        pressure = walls.wall_pressure(pairs, pressure, rho, particles, params, model.gravity)
+        if model.no_slip:
+            v_eff = walls.wall_velocity(pairs, velocity, particles)
+
+    eye = jnp.eye(model.dim, dtype=position.dtype)
+    stress = -pressure[:, None, None] * eye
+    if model.surface_tension:
+        image = particles.phase
+        if model.contact_line == "image":
+            image = contact_line.image_phase(pairs, particles, model.cutoff + 0.5 * model.skin * model.dx)
+        colour = contact_line.colour_channels(particles, image, model).astype(position.dtype)
+        grads = surface.colour_gradient(pairs, volume, colour)
+        g, c = contact_line.stress_coefficients(grads, particles, image, params, model)
+        stress = stress + surface.surface_stress(g, c, eps=1e-8 / model.h)
+
+    force = stress_divergence(pairs, stress, volume)
+    eta = params.eta[jnp.clip(particles.phase, 0, model.n_phases - 1)]
+    if model.no_slip or not model.walls:
+        force = force + viscous_force(pairs, v_eff, volume, eta, particles.is_wall)
+    else:  # free slip: no viscous exchange with wall particles
+        fluid_pairs = pairs.replace_f(pairs.f * ~pairs.gather(particles.is_wall))
+        force = force + viscous_force(fluid_pairs, v_eff, volume, eta, particles.is_wall)
+    acc = force / particles.mass[:, None]
+    if model.gravity:
+        acc = acc + params.gravity
+    acc = jnp.where(particles.is_wall[:, None], 0.0, acc)
+    return acc, rho, pressure

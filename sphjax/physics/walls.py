@@ -1,0 +1,44 @@
+"""Generalized wall boundary condition of Adami, Hu & Adams (2012), METHOD.md §6.
+
+Wall particles are fixed. At each force evaluation each wall particle w takes a pressure and a
+ghost velocity extrapolated from its fluid neighbours f (sums over fluid only):
+
+    Σ_W = Σ_f W_wf
+    p_w = [ Σ_f p_f W_wf + (g − a_w) · Σ_f ρ_f (x_w − x_f) W_wf ] / Σ_W        (Adami 2012 eq. 27)
+    ṽ_w = Σ_f v_f W_wf / Σ_W                                                  (eq. 22)
+    v_w = 2 v_prescribed − ṽ_w = −ṽ_w   for a fixed no-slip wall              (eq. 23)
+
+A wall particle without fluid neighbours gets p_w = χ and ṽ_w = 0.
+"""
+from __future__ import annotations
+
+import jax.numpy as jnp
+
+from ..model import Params, Particles
+from ..neighbours import Pairs
+
+
+def _fluid_weights(pairs: Pairs, particles: Particles):
+    """W_wf restricted to fluid neighbours, and Σ_W (guarded against 0)."""
+    w = pairs.w * ~pairs.gather(particles.is_wall)
+    total = pairs.sum(w)
+    return w, total, total > 0
+
+
+def wall_pressure(pairs: Pairs, pressure, density, particles: Particles, params: Params, gravity: bool):
+    """Extrapolated wall pressure p_w (Adami 2012 eq. 27); fluid entries are returned unchanged."""
+    w, total, has_fluid = _fluid_weights(pairs, particles)
+    num = pairs.sum(w * pairs.gather(pressure))
+    if gravity:
+        rho_x = pairs.sum((w * pairs.gather(density))[..., None] * pairs.x_ij)
+        num = num + rho_x @ params.gravity
+    p_w = jnp.where(has_fluid, num / jnp.where(has_fluid, total, 1.0), params.chi)
+    return jnp.where(particles.is_wall, p_w, pressure)
+
+
+def wall_velocity(pairs: Pairs, velocity, particles: Particles):
+    """Ghost velocity of wall particles for the no-slip viscous term: −ṽ_w (eq. 22–23)."""
+    w, total, has_fluid = _fluid_weights(pairs, particles)
+    v_avg = pairs.sum(w[..., None] * pairs.gather(velocity))
+    v_avg = jnp.where(has_fluid[:, None], v_avg / jnp.where(has_fluid, total, 1.0)[:, None], 0.0)
+    return jnp.where(particles.is_wall[:, None], -v_avg, velocity)

@@ -1,0 +1,15 @@
+"""Scene builders: ``sphjax.scenes.<name>(**kwargs) -> Scene``. Builders never run anything."""
+from .drops import periodic_drop, square_drop
+
+SCENES = {"periodic-drop": periodic_drop, "square-drop": square_drop}
+
+
+def get(name: str):
+    """The builder for a CLI name (``periodic-drop``) or function name (``periodic_drop``)."""
+    import difflib
+    key = name.replace("_", "-")
+    if key not in SCENES:
+        close = difflib.get_close_matches(key, list(SCENES), n=1)
+        hint = f"; did you mean '{close[0]}'?" if close else ""
+        raise ValueError(f"unknown scene '{name}'{hint} Available: {', '.join(SCENES)}")
+    return SCENES[key]

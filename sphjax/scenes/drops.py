@@ -1,0 +1,76 @@
+"""Periodic two-phase drop scenes (no walls): the Laplace test and the square-drop relaxation."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..model import Domain
+from .base import assemble, check_kwargs, lattice, require_positive, sigma_matrix
+
+_COMMON = dict(dx=None, sigma=1.0, rho_drop=1.0, rho_ambient=1.0, eta_drop=0.1, eta_ambient=0.1,
+               h_factor=1.0, dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=2.0,
+               sound_speed=None, delta=0.01)
+
+
+def _two_phase_box(name, kwargs, box, inside, dx, length, **kw):
+    require_positive(box=box, dx=dx, sigma=kw["sigma"], rho_drop=kw["rho_drop"],
+                     rho_ambient=kw["rho_ambient"], eta_drop=kw["eta_drop"], eta_ambient=kw["eta_ambient"])
+    if box / dx < 8:
+        raise ValueError(f"dx={dx} is too coarse for box={box}: need box/dx >= 8")
+    x = lattice((0.0, 0.0), (box, box), dx)
+    phase = np.where(inside(x), 0, 1)
+    if not (phase == 0).any():
+        raise ValueError(f"{name}: the drop contains no particle at dx={dx}; use a larger drop or smaller dx")
+    return assemble(
+        name=name, kwargs=kwargs, position=x, phase=phase, is_wall=np.zeros(len(x), bool),
+        domain=Domain((0.0, 0.0), (box, box), (True, True)), dx=dx, h_factor=kw["h_factor"],
+        rho0=[kw["rho_drop"], kw["rho_ambient"]], eta=[kw["eta_drop"], kw["eta_ambient"]],
+        sigma=sigma_matrix(2, False, sigma_12=kw["sigma"]), gravity=(0.0, 0.0), length=length,
+        delta=kw["delta"], chi_factor=kw["chi_factor"], chi=kw["chi"], sound_speed=kw["sound_speed"],
+        dt=kw["dt"], dt_factor=kw["dt_factor"], dtype=kw["dtype"],
+        info={"centre": (box / 2, box / 2), "n_drop": int((phase == 0).sum())})
+
+
+def periodic_drop(**kwargs):
+    """A circular drop of phase 1 in phase 2, periodic square box (the Laplace test).
+
+    radius=0.25, box=1.0, dx=1/40, sigma=1 (σ¹²), rho_drop=1, rho_ambient=1, eta_drop=0.1,
+    eta_ambient=0.1, h_factor=1 (h/Δx), dtype="float64", dt=None (from the criteria),
+    dt_factor=1, chi=None / chi_factor=2 (background pressure rule), sound_speed=None, delta=0.01.
+    ``info["radius_discrete"]`` is the radius of a circle with the drop's lattice area.
+    """
+    allowed = dict(_COMMON, radius=0.25, box=1.0, dx=1 / 40)
+    check_kwargs("periodic_drop", kwargs, allowed)
+    kw = dict(allowed, **kwargs)
+    radius, box = kw.pop("radius"), kw.pop("box")
+    require_positive(radius=radius)
+    if radius >= box / 2 - 3 * kw["dx"]:
+        raise ValueError(f"radius={radius} must be < box/2 - 3 dx = {box / 2 - 3 * kw['dx']} (the drop must not touch its images)")
+    c = np.array([box / 2, box / 2])
+    scene = _two_phase_box("periodic_drop", kwargs, box, lambda x: np.sum((x - c) ** 2, 1) < radius**2,
+                           length=radius, **kw)
+    scene.info["radius"] = radius
+    scene.info["radius_discrete"] = math.sqrt(scene.info["n_drop"] * kw["dx"] ** 2 / math.pi)
+    return scene
+
+
+def square_drop(**kwargs):
+    """A square patch of phase 1 (side ``side``) in phase 2 relaxing to a circle; periodic box.
+
+    The classic spurious-current test. side=0.5, box=1.0, dx=1/40, and the keywords of
+    `periodic_drop`. The final circle has radius side/√π.
+    """
+    allowed = dict(_COMMON, side=0.5, box=1.0, dx=1 / 40)
+    check_kwargs("square_drop", kwargs, allowed)
+    kw = dict(allowed, **kwargs)
+    side, box = kw.pop("side"), kw.pop("box")
+    require_positive(side=side)
+    if side >= box - 6 * kw["dx"]:
+        raise ValueError(f"side={side} must be < box - 6 dx = {box - 6 * kw['dx']}")
+    c = box / 2
+    scene = _two_phase_box("square_drop", kwargs, box, lambda x: np.all(np.abs(x - c) < side / 2, axis=1),
+                           length=side / 2, **kw)
+    scene.info["radius"] = side / math.sqrt(math.pi)
+    scene.info["radius_discrete"] = math.sqrt(scene.info["n_drop"] * kw["dx"] ** 2 / math.pi)
+    return scene

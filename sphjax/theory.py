@@ -1,0 +1,326 @@
+"""Analytical references for the verification cases (METHOD.md §7.1, §10.2–10.7).
+
+Pure numpy/scipy: plain floats in, floats (or numpy arrays where noted) out. Angles are in
+degrees and measured inside the drop (phase 1). Every function checks its inputs and raises
+``ValueError`` naming the parameter and the allowed range.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import integrate, optimize
+
+# ----------------------------------------------------------------------------- validation
+
+
+def _positive(name, value):
+    value = float(value)
+    if not (value > 0.0 and math.isfinite(value)):
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return value
+
+
+def _non_negative(name, value):
+    value = float(value)
+    if not (value >= 0.0 and math.isfinite(value)):
+        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+    return value
+
+
+def _angle(theta_deg):
+    theta_deg = float(theta_deg)
+    if not (0.0 < theta_deg < 180.0):
+        raise ValueError(f"theta_deg must lie in the open interval (0, 180) degrees, got {theta_deg!r}")
+    return math.radians(theta_deg)
+
+
+def _dim(dim):
+    if dim not in (2, 3):
+        raise ValueError(f"dim must be 2 or 3, got {dim!r}")
+    return dim
+
+
+def _mode(n):
+    if int(n) != n or n < 2:
+        raise ValueError(f"mode n must be an integer >= 2 (n = 0, 1 are volume/translation modes), got {n!r}")
+    return int(n)
+
+
+# ----------------------------------------------------------------------------- Laplace, Young
+
+
+def laplace_jump(sigma, radius, dim=2):
+    """Laplace pressure jump Δp = p_in − p_out of a circle / sphere (METHOD.md §10.5).
+
+    2-D: Δp = σ/R ;  3-D: Δp = 2σ/R.
+    """
+    sigma = _non_negative("sigma", sigma)
+    radius = _positive("radius", radius)
+    return (_dim(dim) - 1) * sigma / radius
+
+
+def _young_cosine(sigma_12, sigma_1w, sigma_2w):
+    sigma_12 = float(sigma_12)
+    if not sigma_12 > 0.0:
+        raise ValueError(f"sigma_12 must be > 0, got {sigma_12!r}")
+    diff = float(sigma_2w) - float(sigma_1w)
+    if abs(diff) > sigma_12:
+        raise ValueError(
+            "no equilibrium contact angle: need |sigma_2w - sigma_1w| <= sigma_12, got "
+            f"|{sigma_2w!r} - {sigma_1w!r}| = {abs(diff)!r} > sigma_12 = {sigma_12!r}")
+    return sigma_12, diff / sigma_12
+
+
+def young_angle(sigma_12, sigma_1w, sigma_2w):
+    """Young contact angle in degrees, measured inside the drop (phase 1) (METHOD.md §7.1).
+
+    σ²ʷ = σ¹ʷ + σ¹² cos θ   ⇒   cos θ = (σ²ʷ − σ¹ʷ)/σ¹²,  requires |σ²ʷ − σ¹ʷ| ≤ σ¹², σ¹² > 0.
+    """
+    _, cos_theta = _young_cosine(sigma_12, sigma_1w, sigma_2w)
+    return math.degrees(math.acos(cos_theta))
+
+
+def young_angle_derivatives(sigma_12, sigma_1w, sigma_2w):
+    """Sensitivities of the Young angle, in degrees per unit σ.
+
+    With c = cos θ = (σ²ʷ − σ¹ʷ)/σ¹² and dθ/dc = −1/sin θ (radians):
+    dθ/dσ¹ʷ = 1/(σ¹² sin θ),  dθ/dσ²ʷ = −1/(σ¹² sin θ),  dθ/dσ¹² = cos θ/(σ¹² sin θ).
+    Undefined (infinite) at θ = 0° or 180°.
+    """
+    sigma_12, c = _young_cosine(sigma_12, sigma_1w, sigma_2w)
+    sin_theta = math.sqrt(max(0.0, 1.0 - c * c))
+    if sin_theta == 0.0:
+        raise ValueError("Young angle derivatives are infinite at theta = 0 or 180 degrees "
+                         "(|sigma_2w - sigma_1w| == sigma_12); need a strict inequality")
+    unit = math.degrees(1.0) / (sigma_12 * sin_theta)
+    return {"sigma_1w": unit, "sigma_2w": -unit, "sigma_12": c * unit}
+
+
+# ----------------------------------------------------------------------------- caps (no gravity)
+
+
+def _cap_dict(radius, theta, laplace):
+    a = radius * math.sin(theta)
+    return {
+        "R": radius,
+        "height": radius * (1.0 - math.cos(theta)),
+        "base": 2.0 * a,
+        "half_width": a,
+        "max_width": 2.0 * radius if theta >= math.pi / 2 else 2.0 * a,
+        "centre_height": -radius * math.cos(theta),
+        "laplace": laplace,
+    }
+
+
+def circular_cap(area, theta_deg):
+    """2-D circular cap of area A on a flat wall, contact angle θ (METHOD.md §10.2).
+
+    A = R²(θ − sin θ cos θ)  ⇒  R = sqrt(A/(θ − sin θ cos θ));  height e = R(1 − cos θ);
+    contact half-width a = R sin θ, base = 2a; max width = 2R if θ ≥ 90° else 2a;
+    centre height above the wall y_c − y_w = −R cos θ;  laplace = Δp/σ = 1/R.
+    Keys: R, height, base, half_width, max_width, centre_height, laplace.
+    """
+    area = _positive("area", area)
+    theta = _angle(theta_deg)
+    radius = math.sqrt(area / (theta - math.sin(theta) * math.cos(theta)))
+    return _cap_dict(radius, theta, 1.0 / radius)
+
+
+def spherical_cap(volume, theta_deg):
+    """3-D spherical cap of volume V on a flat wall, contact angle θ (METHOD.md §10.2 [3D]).
+
+    V = (π/3) R³ (1 − cos θ)² (2 + cos θ);  e = R(1 − cos θ);  a = R sin θ;  laplace = Δp/σ = 2/R.
+    Same keys as :func:`circular_cap` (base and max_width are diameters).
+    """
+    volume = _positive("volume", volume)
+    theta = _angle(theta_deg)
+    c = math.cos(theta)
+    radius = (3.0 * volume / (math.pi * (1.0 - c) ** 2 * (2.0 + c))) ** (1.0 / 3.0)
+    return _cap_dict(radius, theta, 2.0 / radius)
+
+
+# ----------------------------------------------------------------------------- paper eqs. 10-11
+
+
+def cap_height_small_eotvos(R0, theta_deg):
+    """Paper eq. 10: height of the circular cap of area π R0²/2 (Eo ≪ 1).
+
+    e0 = R0 (1 − cos θ) sqrt(π / (2(θ − sin θ cos θ))).
+    """
+    R0 = _positive("R0", R0)
+    theta = _angle(theta_deg)
+    return R0 * (1.0 - math.cos(theta)) * math.sqrt(
+        math.pi / (2.0 * (theta - math.sin(theta) * math.cos(theta))))
+
+
+def capillary_length(sigma, delta_rho, g):
+    """Capillary length l_c = sqrt(σ/(Δρ g))."""
+    return math.sqrt(_positive("sigma", sigma) / (_positive("delta_rho", delta_rho) * _positive("g", g)))
+
+
+def puddle_height(sigma, delta_rho, g, theta_deg):
+    """Paper eq. 11: height of a large 2-D puddle (Eo ≫ 1), e_inf = 2 l_c sin(θ/2), l_c = sqrt(σ/(Δρ g))."""
+    return 2.0 * capillary_length(sigma, delta_rho, g) * math.sin(_angle(theta_deg) / 2.0)
+
+
+# ----------------------------------------------------------------------------- exact 2-D sessile drop
+#
+# Lengths in units of R0 (l_c = 1/sqrt(Eo)).  With the first integral 1 − cos φ = κ0 z + Eo z²/2
+# the local curvature is K = κ0 + Eo z = sqrt(κ0² + 4 Eo sin²(φ/2)).  The substitution
+# 2 sqrt(Eo) sin(φ/2) = κ0 sinh t gives K = κ0 cosh t, z = κ0 (cosh t − 1)/Eo and
+# dx/dt = cos φ / (sqrt(Eo) cos(φ/2)).  κ0 is handled through ln κ0 so that κ0 ~ 1e-30 is harmless.
+
+
+def _k0_sinh(log_k0, t):
+    """κ0 sinh t, computed without overflow for tiny κ0 and large t."""
+    return 0.5 * math.exp(log_k0 + t) * -math.expm1(-2.0 * t)
+
+
+def _k0_cosh_minus_1(log_k0, t):
+    """κ0 (cosh t − 1) = 2 κ0 sinh²(t/2), computed without overflow or cancellation."""
+    return 0.5 * math.exp(log_k0 + t) * math.expm1(-t) ** 2
+
+
+def _sessile_profile(log_k0, eotvos, theta):
+    """Return (height e, contact half-width a, area A) in units of R0 for apex curvature κ0.
+
+    A = 2∫ x dz = 2 a e − 2∫ z dx.  For φ ≤ min(θ, 90°) integrate in t:
+    dx/dt = cos φ/(√Eo cos(φ/2)), T = asinh(2√Eo sin(φ_T/2)/κ0); beyond 90° (where
+    K ≥ √(2 Eo) is safely positive) integrate in φ: dx/dφ = cos φ/K, z = 4 sin²(φ/2)/(κ0 + K).
+    """
+    k0 = math.exp(log_k0)
+    root_eo = math.sqrt(eotvos)
+    phi_t = min(theta, math.pi / 2.0)
+    log_y = math.log(2.0 * root_eo * math.sin(phi_t / 2.0)) - log_k0  # T = asinh(exp(log_y))
+    t_end = math.asinh(math.exp(log_y)) if log_y < 30.0 else log_y + math.log(2.0)
+
+    def dx_dt(t):
+        s = min(_k0_sinh(log_k0, t) / (2.0 * root_eo), 1.0)  # sin(φ/2)
+        return (1.0 - 2.0 * s * s) / (root_eo * math.sqrt(1.0 - s * s))
+
+    def z_dx_dt(t):
+        return _k0_cosh_minus_1(log_k0, t) / eotvos * dx_dt(t)
+
+    def curvature(phi):  # K = κ0 + Eo z
+        return math.sqrt(k0 * k0 + 4.0 * eotvos * math.sin(phi / 2.0) ** 2)
+
+    def depth(phi):  # z(φ) from the first integral, rationalised
+        return 4.0 * math.sin(phi / 2.0) ** 2 / (k0 + curvature(phi))
+
+    def quad(f, cuts):
+        return sum(integrate.quad(f, lo, hi, epsabs=1e-14, epsrel=1e-12, limit=400)[0]
+                   for lo, hi in zip(cuts[:-1], cuts[1:]))
+
+    # φ grows like e^(t − T): split off the flat apex region [0, T − 40] of a wide puddle.
+    cuts = [0.0, t_end - 40.0, t_end] if t_end > 80.0 else [0.0, t_end]
+    a, z_dx = quad(dx_dt, cuts), quad(z_dx_dt, cuts)
+    if theta > phi_t:
+        a += quad(lambda p: math.cos(p) / curvature(p), [phi_t, theta])
+        z_dx += quad(lambda p: depth(p) * math.cos(p) / curvature(p), [phi_t, theta])
+    e = depth(theta)
+    return e, a, 2.0 * a * e - 2.0 * z_dx
+
+
+def sessile_drop_2d(eotvos, theta_deg=90.0, R0=1.0):
+    """Exact 2-D sessile drop under gravity of area A = π R0²/2 (METHOD.md §10.4).
+
+    Apex at the origin, z downwards, arc length s:  dx/ds = cos φ, dz/ds = sin φ,
+    dφ/ds = κ0 + z/l_c², stop at φ = θ;  e = z_end, a = x_end, A = 2∫ x sin φ ds;
+    l_c = R0/sqrt(Eo), Eo = Δρ g R0²/σ.  First integral ⇒ e = l_c²[−κ0 + sqrt(κ0² + 2(1 − cos θ)/l_c²)].
+    The apex curvature κ0 is found by Brent's method on ln κ0 so that A(κ0) = π R0²/2
+    (A decreases monotonically with κ0).  Eo → 0 tends to circular_cap(π R0²/2, θ),
+    Eo → ∞ to the puddle height 2 l_c sin(θ/2).
+    Returns {"height": e, "half_width": a (contact half-width), "apex_curvature": κ0, "area": A}.
+    """
+    eotvos = _positive("eotvos", eotvos)
+    theta = _angle(theta_deg)
+    R0 = _positive("R0", R0)
+    target = math.pi / 2.0
+
+    def residual(log_k0):
+        return _sessile_profile(log_k0, eotvos, theta)[2] - target
+
+    # Bracket around the zero-gravity cap curvature (gravity flattens the apex: κ0 < 1/R_cap).
+    hi = -math.log(circular_cap(target, theta_deg)["R"]) + 0.5
+    while residual(hi) > 0.0:
+        hi += 2.0
+    lo, step = hi - 2.0, 2.0
+    while residual(lo) < 0.0:
+        hi, lo, step = lo, lo - step, 2.0 * step
+        if lo < -1e7:
+            raise RuntimeError("sessile_drop_2d: could not bracket the apex curvature")
+    log_k0 = optimize.brentq(residual, lo, hi, xtol=1e-14, rtol=1e-15, maxiter=200)
+    e, a, area = _sessile_profile(log_k0, eotvos, theta)
+    return {"height": e * R0, "half_width": a * R0,
+            "apex_curvature": math.exp(log_k0) / R0, "area": area * R0 ** 2}
+
+
+def sessile_drop_height_ratio(eotvos, theta_deg=90.0):
+    """e/e0: exact sessile-drop height (sessile_drop_2d) over the paper eq. 10 cap height e0."""
+    return sessile_drop_2d(eotvos, theta_deg)["height"] / cap_height_small_eotvos(1.0, theta_deg)
+
+
+# ----------------------------------------------------------------------------- oscillations, waves
+
+
+def lamb_frequency(n, sigma, radius, rho_in, rho_out, dim=2):
+    """Inviscid angular frequency ω (rad/time) of mode n of a drop (METHOD.md §10.6).
+
+    2-D: ω² = n(n² − 1) σ / ((ρi + ρo) R³)
+    3-D: ω² = n(n − 1)(n + 1)(n + 2) σ / (R³ [(n + 1) ρi + n ρo])   (ρo = 0: Rayleigh)
+    """
+    n, dim = _mode(n), _dim(dim)
+    sigma, radius = _non_negative("sigma", sigma), _positive("radius", radius)
+    rho_in, rho_out = _non_negative("rho_in", rho_in), _non_negative("rho_out", rho_out)
+    if dim == 2:
+        inertia = rho_in + rho_out
+        stiffness = n * (n * n - 1)
+    else:
+        inertia = (n + 1) * rho_in + n * rho_out
+        stiffness = n * (n - 1) * (n + 1) * (n + 2)
+    if not inertia > 0.0:
+        raise ValueError("rho_in and rho_out must not both be zero")
+    return math.sqrt(stiffness * sigma / (inertia * radius ** 3))
+
+
+def lamb_damping(n, nu, radius, dim=2):
+    """Viscous amplitude decay rate γ of mode n of a drop in a passive ambient (METHOD.md §10.6).
+
+    2-D: γ = 2n(n − 1) ν/R² ;  3-D: γ = (n − 1)(2n + 1) ν/R².
+    """
+    n, dim = _mode(n), _dim(dim)
+    nu, radius = _non_negative("nu", nu), _positive("radius", radius)
+    factor = 2 * n * (n - 1) if dim == 2 else (n - 1) * (2 * n + 1)
+    return factor * nu / radius ** 2
+
+
+def capillary_wave_frequency(k, sigma, rho_1, rho_2, depth_1=math.inf, depth_2=math.inf):
+    """Inviscid capillary-wave angular frequency (METHOD.md §10.7); k may be an array.
+
+    ω² = σ k³ / (ρ1 coth(k H1) + ρ2 coth(k H2)),  deep layers (H = ∞): ω² = σ k³/(ρ1 + ρ2).
+    """
+    k = np.asarray(k, dtype=float)
+    if not np.all(k > 0.0):
+        raise ValueError("k (wavenumber) must be > 0")
+    sigma = _non_negative("sigma", sigma)
+    rho_1, rho_2 = _non_negative("rho_1", rho_1), _non_negative("rho_2", rho_2)
+    if not rho_1 + rho_2 > 0.0:
+        raise ValueError("rho_1 and rho_2 must not both be zero")
+    for name, depth in (("depth_1", depth_1), ("depth_2", depth_2)):
+        if not float(depth) > 0.0:
+            raise ValueError(f"{name} must be > 0 (use math.inf for a deep layer), got {depth!r}")
+
+    def coth(x):
+        return 1.0 / np.tanh(x)  # tanh(inf) = 1
+
+    inertia = rho_1 * coth(k * float(depth_1)) + rho_2 * coth(k * float(depth_2))
+    omega = np.sqrt(sigma * k ** 3 / inertia)
+    return float(omega) if omega.ndim == 0 else omega
+
+
+def hydrostatic_pressure(y, rho, g, height, chi=0.0):
+    """Hydrostatic pressure in a layer of free-surface height H: p(y) = ρ g (H − y) + χ; y may be an array."""
+    rho, g = _non_negative("rho", rho), _non_negative("g", g)
+    p = rho * g * (float(height) - np.asarray(y, dtype=float)) + float(chi)
+    return float(p) if p.ndim == 0 else p
