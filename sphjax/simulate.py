@@ -90,17 +90,19 @@ def simulate(scene: Scene, t_end: float, record_every: float | None = None, n_re
              observables: dict | None = None, progress: bool | None = None) -> Result:
     """Run ``scene`` to ``t_end`` and return a `Result`.
 
-    record_every  time between records (default t_end / n_records); it is rounded to a whole
-                  number of steps, and t_end up to a whole number of records.
+    record_every  time between records (default t_end / n_records). Records fall on whole
+                  steps, so the run ends at most one step per record past t_end.
     observables   extra ``{name: fn(state, scene) -> array}`` recorded with the built-in ones.
     progress      print a progress line (default: when the run has more than 20 records).
     """
     if not t_end > 0:
         raise ValueError(f"t_end must be > 0, got {t_end}")
     dt = float(scene.params.dt)
-    interval = t_end / n_records if record_every is None else record_every
-    steps_per_chunk = max(1, int(round(interval / dt)))
-    n_chunks = max(1, math.ceil(t_end / (steps_per_chunk * dt) - 1e-9))
+    total_steps = max(1, math.ceil(t_end / dt - 1e-9))
+    if record_every is not None:
+        n_records = max(1, math.ceil(t_end / record_every - 1e-9))
+    n_chunks = min(n_records, total_steps)
+    steps_per_chunk = math.ceil(total_steps / n_chunks)  # overshoots t_end by < n_chunks steps
     progress = n_chunks > 20 if progress is None else progress
     observables = dict(scene.info.get("observables", {}), **(observables or {}))
     extra = {name: jax.jit(functools.partial(fn, scene=scene)) for name, fn in observables.items()}

@@ -1,0 +1,249 @@
+"""The ``sphjax`` command.
+
+    sphjax scenes                                   list the scenes and their parameters
+    sphjax run periodic-drop --set dx=1/40 --t-end 0.5 --out drop.h5
+    sphjax plot drop.h5 --out drop.png
+
+``--set name=value`` values are Python literals (``0.025``, ``None``, ``(0, -1)``), simple
+arithmetic of numbers (``1/40``, ``2*0.1``), or else plain strings (``float32``).
+Errors in what the user typed print one line on stderr and exit with status 2.
+
+Theory comparisons printed after a run come from `SUMMARIES`, ``{cli name: fn(result) ->
+lines}``; a module adding a scene registers its own: ``cli.SUMMARIES["sessile-drop"] = fn``.
+"""
+from __future__ import annotations
+
+import argparse
+import ast
+import inspect
+import operator
+import os
+import sys
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+_OPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv,
+        ast.Pow: operator.pow, ast.USub: operator.neg, ast.UAdd: operator.pos}
+
+
+class UsageError(Exception):
+    """A mistake in the command line (unknown scene or parameter, bad value)."""
+
+
+# ----------------------------------------------------------------------------- values
+
+
+def _arith(node):
+    """Evaluate a tree of numbers, + - * / ** and tuples/lists; anything else is refused."""
+    if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
+        return node.value
+    if isinstance(node, ast.UnaryOp) and type(node.op) in _OPS:
+        return _OPS[type(node.op)](_arith(node.operand))
+    if isinstance(node, ast.BinOp) and type(node.op) in _OPS:
+        left, right = _arith(node.left), _arith(node.right)
+        if isinstance(node.op, ast.Pow) and abs(right) > 64:
+            raise ValueError("exponent too large")
+        return _OPS[type(node.op)](left, right)
+    if isinstance(node, (ast.Tuple, ast.List)):
+        items = [_arith(e) for e in node.elts]
+        return tuple(items) if isinstance(node, ast.Tuple) else items
+    raise ValueError("not arithmetic")
+
+
+def parse_value(text: str):
+    """``"0.025"`` -> 0.025, ``"1/40"`` -> 0.025, ``"None"`` -> None, ``"float32"`` -> "float32"."""
+    try:
+        return ast.literal_eval(text)
+    except (ValueError, SyntaxError, TypeError, MemoryError, RecursionError):
+        pass
+    try:
+        return _arith(ast.parse(text, mode="eval").body)
+    except (ValueError, SyntaxError, TypeError, ZeroDivisionError, OverflowError, RecursionError):
+        return text
+
+
+def parse_settings(settings: list[str]) -> dict:
+    """``["dx=1/40", "dtype=float32"]`` -> ``{"dx": 0.025, "dtype": "float32"}``."""
+    out = {}
+    for item in settings or []:
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep or not name.isidentifier():
+            raise UsageError(f"--set expects name=value, got '{item}'")
+        out[name] = parse_value(value.strip())
+    return out
+
+
+# ----------------------------------------------------------------------------- summaries
+
+
+def run_summary(result) -> list[str]:
+    """Particles, time step, steps, wall time, final kinetic energy of a run."""
+    scene, stats = result.scene, result.stats
+    n_wall = int(np.asarray(scene.particles.is_wall).sum())
+    lines = [f"particles      {scene.particles.n} ({scene.particles.n - n_wall} fluid, {n_wall} wall)",
+             f"dt             {stats.get('dt', float(scene.params.dt)):.4g}",
+             f"steps          {stats.get('steps', 0)} to t = {float(result.state.time):.4g}",
+             f"wall time      {stats.get('wall_time', float('nan')):.2f} s"]
+    if result.history and "kinetic_energy" in result.history:
+        ke = np.atleast_1d(result.history["kinetic_energy"][-1])
+        lines.append("kinetic energy " + "  ".join(f"phase {k + 1}: {e:.4g}" for k, e in enumerate(ke)))
+    return lines
+
+
+def laplace_summary(result) -> list[str]:
+    """Laplace jump measured vs σ/R (2-D; 2σ/R in 3-D), R = ``info["radius_discrete"]``.
+    Empty for scenes with walls or without a drop radius."""
+    from . import observables, theory
+    scene = result.scene
+    if "radius_discrete" not in scene.info or scene.model.walls:
+        return []
+    radius = float(scene.info["radius_discrete"])
+    sigma = float(scene.params.sigma[0, 1])
+    expected = theory.laplace_jump(sigma, radius, scene.model.dim)
+    measured = float(observables.laplace_jump(result.state, scene))
+    formula = "σ/R" if scene.model.dim == 2 else "2σ/R"
+    return [f"Laplace jump   measured {measured:.5g}   theory {formula} = {expected:.5g}   "
+            f"(R = {radius:.4g}, error {100 * (measured / expected - 1):+.2f} %)"]
+
+
+def square_drop_summary(result) -> list[str]:
+    """The Laplace jump of the relaxed drop and the spurious-current capillary number."""
+    from . import observables
+    ca = observables.spurious_current(result.state, result.scene)
+    return laplace_summary(result) + [f"spurious Ca    max|u| η/σ = {ca:.3g}"]
+
+
+SUMMARIES: dict[str, Callable] = {"periodic-drop": laplace_summary, "square-drop": square_drop_summary}
+
+
+def summary_lines(result) -> list[str]:
+    """Measured-vs-theory lines for ``result``'s scene from `SUMMARIES` (the Laplace check
+    for unregistered wall-free drop scenes, nothing for other unregistered scenes)."""
+    key = str(result.scene.info.get("name", "")).replace("_", "-")
+    return SUMMARIES.get(key, laplace_summary)(result)
+
+
+# ----------------------------------------------------------------------------- commands
+
+
+def _builder_parameters(builder) -> str:
+    """``a, b, c`` from the builder's own unknown-parameter error, or '' if it gives none."""
+    try:
+        builder(_sphjax_cli_probe_=None)
+    except (ValueError, TypeError) as e:
+        _, sep, allowed = str(e).partition("Allowed: ")
+        return allowed.strip() if sep else ""
+    return ""
+
+
+def cmd_scenes(args) -> int:
+    """Print each scene, its docstring (parameters and defaults) and its parameter names."""
+    from . import scenes
+    for name, builder in scenes.SCENES.items():
+        print(name)
+        doc = inspect.getdoc(builder) or "(no description)"
+        print("\n".join("    " + line if line else "" for line in doc.splitlines()))
+        params = _builder_parameters(builder)
+        if params:
+            print(f"    parameters: {params}")
+        print()
+    return 0
+
+
+def _build(name: str, settings: list[str]):
+    """Build scene ``name`` with ``--set`` values; any builder complaint is a `UsageError`."""
+    from . import scenes
+    kwargs = parse_settings(settings)
+    try:
+        return scenes.get(name)(**kwargs)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+    except TypeError as e:
+        words = ", ".join(f"{k}={v!r}" for k, v in kwargs.items() if isinstance(v, str))
+        hint = f" (read as text: {words})" if words else ""
+        raise UsageError(f"bad value for scene '{name}'{hint}: {e}") from None
+
+
+def cmd_run(args) -> int:
+    """Build, simulate, write ``.h5`` + ``.xdmf`` + ``.png``, print the summary."""
+    from . import io, plotting
+    from .simulate import SimulationError, simulate
+    scene = _build(args.scene, args.set)
+    t_end = args.t_end if args.t_end is not None else float(scene.info.get("t_end", 1.0))
+    if not t_end > 0 or args.records < 1:
+        raise UsageError(f"--t-end must be > 0 and --records >= 1, got {t_end} and {args.records}")
+    out = Path(args.out) if args.out else Path(f"{args.scene.replace('_', '-')}.h5")
+    if not args.quiet:
+        print(f"{args.scene}: {scene.particles.n} particles, dt = {float(scene.params.dt):.4g}, "
+              f"t_end = {t_end:.4g}", flush=True)
+    status = 0
+    try:
+        result = simulate(scene, t_end, n_records=args.records, progress=False if args.quiet else None)
+    except SimulationError as e:
+        print(f"sphjax: run failed: {e}", file=sys.stderr)
+        result, status = e.result, 1
+    io.write_result(out, result)
+    png = out.with_suffix(".png")
+    plotting.save_snapshot_png(png, result.state, scene, title=args.scene, history=result.history)
+    lines = run_summary(result) + (summary_lines(result) if status == 0 else [])
+    print("\n".join(lines))
+    if not args.quiet:
+        print(f"wrote {out}, {out.with_suffix('.xdmf')}, {png}")
+    return status
+
+
+def cmd_plot(args) -> int:
+    """Plot the last snapshot and the history of a result file."""
+    from . import io, plotting
+    path = Path(args.file)
+    if not path.is_file():
+        raise UsageError(f"no such file: {path}")
+    try:
+        scene = io.scene_from_file(path)
+        history, state = io.read_result(path)["history"], io.last_state(path)
+    except (OSError, KeyError, ValueError) as e:
+        raise UsageError(f"cannot plot {path}: {e}") from None
+    out = Path(args.out) if args.out else path.with_suffix(".png")
+    plotting.save_snapshot_png(out, state, scene, title=f"{scene.name} ({path.name})", history=history)
+    print(f"wrote {out}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``sphjax`` command."""
+    parser = argparse.ArgumentParser(prog="sphjax", description="Multi-phase SPH in JAX.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    sub.add_parser("scenes", help="list the scenes and their parameters").set_defaults(func=cmd_scenes)
+    run = sub.add_parser("run", help="run a scene, write HDF5 + XDMF + PNG, print a summary")
+    run.add_argument("scene")
+    run.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="a scene parameter")
+    run.add_argument("--t-end", type=float, default=None, help="end time (default: the scene's)")
+    run.add_argument("--out", default=None, help="output .h5 file (default: <scene>.h5)")
+    run.add_argument("--records", type=int, default=50, help="number of history records (default 50)")
+    run.add_argument("--quiet", action="store_true", help="no progress output")
+    run.set_defaults(func=cmd_run)
+    plot = sub.add_parser("plot", help="plot the last snapshot and history of a result file")
+    plot.add_argument("file")
+    plot.add_argument("--out", default=None, help="output PNG (default: next to FILE)")
+    plot.set_defaults(func=cmd_plot)
+    return parser
+
+
+def main(argv=None) -> int:
+    """Entry point of ``sphjax``; returns the exit status (usage errors exit with 2)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except UsageError as e:
+        parser.exit(2, f"sphjax: error: {e}\n")
+    except BrokenPipeError:  # e.g. `sphjax scenes | head`
+        sys.stdout = open(os.devnull, "w")
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
