@@ -39,17 +39,17 @@ def verlet_step(search: NeighbourSearch):
     return step
 
 
-def time_step_limits(h: float, sound_speed: float, max_speed: float, nu_min: float,
+def time_step_limits(h: float, sound_speed: float, max_speed: float, nu_max: float,
                      gravity: float, sigma_max: float, rho_min: float) -> dict:
     """The four criteria of METHOD.md §8 (a criterion that does not apply is ∞):
 
-        acoustic   0.25 h/(c + |v|max)         viscous    0.125 h²/ν
+        acoustic   0.25 h/(c + |v|max)         viscous    0.125 h²/ν_max
         body force 0.25 (h/|g|)^(1/2)          capillary  0.25 (ρ_min h³/(2π σ_max))^(1/2)
     """
     inf = math.inf
     return {
         "acoustic": 0.25 * h / (sound_speed + max_speed),
-        "viscous": 0.125 * h**2 / nu_min if nu_min > 0 else inf,
+        "viscous": 0.125 * h**2 / nu_max if nu_max > 0 else inf,
         "body_force": 0.25 * math.sqrt(h / gravity) if gravity > 0 else inf,
         "capillary": 0.25 * math.sqrt(rho_min * h**3 / (2 * math.pi * sigma_max)) if sigma_max > 0 else inf,
     }

@@ -28,6 +28,11 @@ def quintic_normalisation(dim: int, h: float) -> float:
     return factors[dim] / h**dim
 
 
+def quintic_w_origin(h: float, dim: int) -> float:
+    """W(0, h) = 66 α_d as a Python float (w(0) = 3⁵ − 6·2⁵ + 15 = 66)."""
+    return 66.0 * quintic_normalisation(dim, h)
+
+
 def _pieces(q):
     """(3-q)_+, (2-q)_+, (1-q)_+ : the three truncated terms of the spline."""
     return (jnp.clip(3.0 - q, 0.0), jnp.clip(2.0 - q, 0.0), jnp.clip(1.0 - q, 0.0))
@@ -56,6 +61,6 @@ def quintic_f(r, h: float, dim: int):
     q_safe = jnp.where(small, 1.0, q)
     a, b, c = _pieces(q_safe)
     f = (-5.0 * a**4 + 30.0 * b**4 - 75.0 * c**4) / q_safe
-    # w''(0) = 20*27 - 180*8 + 300*1 = -600 ;  F(0) = α w''(0) / h^2
-    f = jnp.where(small, -600.0, f)
+    # w''(0) = 20·27 − 120·8 + 300·1 = −120 ;  F(0) = α w''(0) / h²
+    f = jnp.where(small, -120.0, f)
     return quintic_normalisation(dim, h) / h**2 * f

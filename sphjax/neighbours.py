@@ -24,7 +24,8 @@ def displacement_fn(domain: Domain):
 
     def displacement(ra, rb, **unused_kwargs):  # jax-md passes keyword arguments through
         d = ra - rb
-        return jnp.where(periodic, d - length * jnp.round(d / length), d)
+        box = length.astype(d.dtype)
+        return jnp.where(periodic, d - box * jnp.round(d / box), d)
 
     return displacement
 
@@ -36,7 +37,8 @@ def shift_fn(domain: Domain):
 
     def shift(x, dx):
         y = x + dx
-        return jnp.where(periodic, lo + jnp.mod(y - lo, length), y)
+        origin, box = lo.astype(y.dtype), length.astype(y.dtype)
+        return jnp.where(periodic, origin + jnp.mod(y - origin, box), y)
 
     return shift
 

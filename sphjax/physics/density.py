@@ -3,14 +3,14 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from ..kernels import quintic_w
+from ..kernels import quintic_w_origin
 from ..model import Model, Params, Particles
 from ..neighbours import Pairs
 
 
 def number_density(pairs: Pairs, model: Model):
     """σ_i = Σ_j W_ij over all particles j (fluid and wall), the self term W(0) included."""
-    self_term = quintic_w(jnp.zeros(()), model.h, model.dim)
+    self_term = quintic_w_origin(model.h, model.dim)  # a Python float: keeps the model's dtype
     return self_term + pairs.sum(pairs.w)
 
 
