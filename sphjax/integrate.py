@@ -13,7 +13,8 @@ from .physics.forces import acceleration
 
 def initial_state(state: State, nbrs, particles: Particles, params: Params, model: Model) -> State:
     """Fill in a⁰, ρ⁰, p⁰ from the initial positions and velocities."""
-    acc, rho, p = acceleration(state.position, state.velocity, nbrs, particles, params, model)
+    acc, rho, p = acceleration(state.position, state.velocity, nbrs, particles, params, model,
+                               state.pressure)
     return state.replace(acceleration=acc, density=rho, pressure=p)
 
 
@@ -32,7 +33,7 @@ def verlet_step(search: NeighbourSearch):
         v_half = state.velocity + 0.5 * dt * state.acceleration
         x = shift(state.position, dt * v_half)
         nbrs = search.update(x, nbrs)
-        acc, rho, p = acceleration(x, v_half, nbrs, particles, params, model)
+        acc, rho, p = acceleration(x, v_half, nbrs, particles, params, model, state.pressure)
         v = v_half + 0.5 * dt * acc
         return State(x, v, acc, rho, p, state.time + dt), nbrs
 

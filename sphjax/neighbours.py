@@ -66,8 +66,18 @@ class NeighbourSearch:
         return position - jnp.asarray(self.model.domain.lo, dtype=position.dtype)
 
     def allocate(self, position, extra_capacity: int = 0):
-        """Build a new list on the host (not jittable: its capacity is a Python int)."""
-        return self._fns.allocate(self._local(position), extra_capacity=extra_capacity)
+        """Build a new list on the host (not jittable: its capacity is a Python int).
+
+        jax-md gives every allocation a fresh cell-list closure, a static field of the list,
+        which would make every jitted function taking the list recompile. The closure depends
+        only on the box, the cell size and the capacity multiplier, all fixed by the model, so
+        the first one is reused: lists of equal capacities then share compiled code.
+        """
+        nbrs = self._fns.allocate(self._local(position), extra_capacity=extra_capacity)
+        if nbrs.cell_list_fn is not None:
+            first = self.__dict__.setdefault("_cell_list_fn", nbrs.cell_list_fn)
+            nbrs = dataclasses.replace(nbrs, cell_list_fn=first)
+        return nbrs
 
     def update(self, position, nbrs):
         """Jittable update; rebuilds only once a particle moved more than skin/2."""

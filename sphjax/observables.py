@@ -7,6 +7,7 @@ from __future__ import annotations
 import jax.numpy as jnp
 import numpy as np
 
+from .drop_shape import base_width, contact_angle, contact_angle_simple, drop_height  # noqa: F401
 from .model import Model, Params, Particles, Scene, State
 from .neighbours import displacement_fn
 

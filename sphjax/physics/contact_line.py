@@ -53,8 +53,10 @@ def stress_coefficients(channel_gradients, particles: Particles, image, params: 
 
     Fluid particle of phase k:  Σ_l σ^{kl} S(∇C^{l}_ff) + σ^{kw} S(∇C^{w}),
     where ∇C_ff^l counts real phase-l fluid plus (image method) walls of image phase l.
-    Wall particle, variant "A": Σ_l σ^{wl} S(∇C^l_real); "B": A + Σ_l σ^{img,l} S(∇C^l_ff);
-    "0": no stress. Returns ``(gradients[N, T', d], coefficients[N, T'])``.
+    Wall particle, variant "A" (and "E", which adds the extrapolated fluid–fluid stress in
+    `forces`): Σ_l σ^{wl} S(∇C^l_real); "B": A + Σ_l σ^{img,l} S(∇C^l_ff); "0": no stress.
+    Returns ``(gradients[N, T', d], coefficients[N, T'])``; the first P columns are the
+    fluid–fluid part.
     """
     P = model.n_phases
     real = channel_gradients[:, :P]

@@ -8,15 +8,30 @@ from ..model import Model, Params, Particles
 from ..neighbours import Pairs
 
 
-def number_density(pairs: Pairs, model: Model):
-    """σ_i = Σ_j W_ij over all particles j (fluid and wall), the self term W(0) included."""
+def number_density(pairs: Pairs, model: Model, weight=None):
+    """σ_i = Σ_j ω_j W_ij over all particles j (fluid and wall), the self term W(0) included.
+
+    ω_j = 1 for fluid particles; wall particles, fixed on the initial lattice, count as
+    ω_w = ρ_w/ρ0 fluid particles (`wall_compression`), so that fluid compressed against a wall
+    (a hydrostatic column) sees a wall as dense as itself. ``weight=None`` means ω ≡ 1.
+    """
     self_term = quintic_w_origin(model.h, model.dim)  # a Python float: keeps the model's dtype
-    return self_term + pairs.sum(pairs.w)
+    w = pairs.w if weight is None else pairs.w * pairs.gather(weight)
+    return self_term + pairs.sum(w)
 
 
-def particle_volume(sigma_n, particles: Particles, model: Model):
-    """V_i = 1/σ_i for fluid particles; V_w = Δx^d for (static, lattice) wall particles."""
+def wall_compression(pressure, particles: Particles, params: Params, model: Model):
+    """ω_w = ρ_w/ρ0 = [(p_w − χ)/p0 + 1]^(1/γ) from the wall pressure (Adami 2012 eq. 28; the
+    ratio is the same for every phase because p0 and χ are common); 1 for fluid particles."""
+    ratio = jnp.clip((pressure - params.chi) / params.p0 + 1.0, 1e-3) ** (1.0 / model.gamma)
+    return jnp.where(particles.is_wall, ratio, 1.0)
+
+
+def particle_volume(sigma_n, particles: Particles, model: Model, weight=None):
+    """V_i = 1/σ_i for fluid particles; V_w = Δx^d/ω_w for wall particles (Δx^d if ω ≡ 1)."""
     wall_volume = jnp.asarray(model.dx**model.dim, dtype=sigma_n.dtype)
+    if weight is not None:
+        wall_volume = wall_volume / weight
     return jnp.where(particles.is_wall, wall_volume, 1.0 / sigma_n)
 
 

@@ -36,15 +36,21 @@ def viscous_force(pairs: Pairs, velocity, volume, eta, is_wall):
     return pairs.sum(coef[..., None] * v_ij)
 
 
-def acceleration(position, velocity, nbrs, particles: Particles, params: Params, model: Model):
+def acceleration(position, velocity, nbrs, particles: Particles, params: Params, model: Model,
+                 previous_pressure=None):
     """dv/dt of every particle (zero on walls) and the density and pressure it used.
 
     Implements the force evaluation of METHOD.md §9 steps 3–6: density summation, EOS, wall
     extrapolation, image phases, colour gradients and stress, then the momentum equation.
+    ``previous_pressure`` (the last step's pressures) sets the wall particles' compression in
+    the density sum (`density.wall_compression`); None counts walls at reference density.
     """
     pairs = pair_geometry(position, nbrs, model)
-    sigma_n = density.number_density(pairs, model)
-    volume = density.particle_volume(sigma_n, particles, model)
+    weight = None
+    if model.walls and previous_pressure is not None:
+        weight = density.wall_compression(previous_pressure, particles, params, model)
+    sigma_n = density.number_density(pairs, model, weight)
+    volume = density.particle_volume(sigma_n, particles, model, weight)
     rho = density.density_summation(sigma_n, particles)
     pressure = density.tait_pressure(rho, density.phase_reference_density(particles, params), params, model)
     v_eff = velocity
@@ -62,7 +68,11 @@ def acceleration(position, velocity, nbrs, particles: Particles, params: Params,
         colour = contact_line.colour_channels(particles, image, model).astype(position.dtype)
         grads = surface.colour_gradient(pairs, volume, colour)
         g, c = contact_line.stress_coefficients(grads, particles, image, params, model)
-        stress = stress + surface.surface_stress(g, c, eps=1e-8 / model.h)
+        eps, P = 1e-8 / model.h, model.n_phases
+        fluid_fluid = surface.surface_stress(g[:, :P], c[:, :P], eps)
+        stress = stress + fluid_fluid + surface.surface_stress(g[:, P:], c[:, P:], eps)
+        if model.walls and model.wall_stress == "E":
+            stress = stress + walls.wall_stress(pairs, fluid_fluid, particles)
 
     force = stress_divergence(pairs, stress, volume)
     eta = params.eta[jnp.clip(particles.phase, 0, model.n_phases - 1)]

@@ -36,9 +36,27 @@ def wall_pressure(pairs: Pairs, pressure, density, particles: Particles, params:
     return jnp.where(particles.is_wall, p_w, pressure)
 
 
+def fluid_average(pairs: Pairs, values, particles: Particles):
+    """Shepard average over fluid neighbours, Σ_f a_f W_wf / Σ_f W_wf (0 without fluid in reach),
+    for per-particle ``values`` of any trailing shape ``[N, ...]``."""
+    w, total, has_fluid = _fluid_weights(pairs, particles)
+    extra = (1,) * (values.ndim - 1)
+    num = pairs.sum(w.reshape(w.shape + extra) * pairs.gather(values))
+    return jnp.where(has_fluid.reshape(has_fluid.shape + extra),
+                     num / jnp.where(has_fluid, total, 1.0).reshape(total.shape + extra), 0.0)
+
+
 def wall_velocity(pairs: Pairs, velocity, particles: Particles):
     """Ghost velocity of wall particles for the no-slip viscous term: −ṽ_w (eq. 22–23)."""
-    w, total, has_fluid = _fluid_weights(pairs, particles)
-    v_avg = pairs.sum(w[..., None] * pairs.gather(velocity))
-    v_avg = jnp.where(has_fluid[:, None], v_avg / jnp.where(has_fluid, total, 1.0)[:, None], 0.0)
-    return jnp.where(particles.is_wall[:, None], -v_avg, velocity)
+    return jnp.where(particles.is_wall[:, None], -fluid_average(pairs, velocity, particles), velocity)
+
+
+def wall_stress(pairs: Pairs, stress, particles: Particles):
+    """Fluid stress extrapolated into the wall like the pressure: Π_w = Σ_f Π_f W_wf / Σ_f W_wf.
+
+    Used for the fluid–fluid surface stress (wall-stress variant "E"): with Π continuous across
+    the wall surface, the pair sum hands the fluid the full tangential traction Π_xy of the
+    fluid–fluid interface where it meets the wall (σ¹² cos θ), which a wall without that stress
+    (variants 0, A) or with the stress of a perpendicular image interface (B) halves.
+    """
+    return jnp.where(particles.is_wall[:, None, None], fluid_average(pairs, stress, particles), 0.0)

@@ -1,0 +1,80 @@
+"""Static contact angles of the sessile drop: wall-stress variants, starting shapes, resolution.
+
+For each case the drop relaxes from a rectangle (or a tall / flat patch of the same area) and the
+contact angle (circle fit above 3h, `sphjax.observables.contact_angle`) is averaged over the last
+quarter of the run. Writes experiments/results/static_angles.json (appending/overwriting by case).
+
+    python experiments/static_angles.py --dx 20 --variants B A --angles 60 90 120 --t-end 8
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import pathlib
+import platform
+import time
+
+import numpy as np
+
+import sphjax
+
+OUT = pathlib.Path(__file__).parent / "results" / "static_angles.json"
+WALL_TENSIONS = {60: (0.5, 1.0), 90: (0.0, 0.0), 120: (1.0, 0.5)}  # (σ¹ʷ, σ²ʷ), σ¹² = 1
+OTHER_START = {60: "flat", 90: "tall", 120: "tall"}
+
+
+def run_case(angle: int, variant: str, start: str, dx: float, t_end: float, contact_line: str = "image") -> dict:
+    s1w, s2w = WALL_TENSIONS[angle]
+    scene = sphjax.scenes.sessile_drop(sigma_1w=s1w, sigma_2w=s2w, dx=dx, start=start,
+                                       wall_stress=variant, contact_line=contact_line)
+    started = time.time()
+    try:
+        result = sphjax.simulate(scene, t_end, n_records=40, progress=False)
+        failed = None
+    except sphjax.SimulationError as err:
+        result, failed = err.result, str(err)
+    wall = time.time() - started
+    h = result.history
+    late = h["t"] >= 0.75 * h["t"][-1]
+    ke = h["kinetic_energy"][:, 0]
+    return {
+        "angle_young": angle, "variant": variant, "contact_line": contact_line, "start": start,
+        "dx": dx, "t_end": float(h["t"][-1]), "failed": failed,
+        "angle": float(np.mean(h["contact_angle"][late])), "angle_std": float(np.std(h["contact_angle"][late])),
+        "angle_final": float(h["contact_angle"][-1]), "height": float(np.mean(h["drop_height"][late])),
+        "base": float(np.mean(h["base_width"][late])), "ke_drop_late": float(np.mean(ke[late])),
+        "max_density_error": float(np.max(h["density_error"])), "min_pressure": float(np.min(h["min_pressure"])),
+        "n_particles": scene.particles.n, "steps": result.stats["steps"], "wall_time_s": wall,
+        "history": {"t": h["t"].tolist(), "angle": h["contact_angle"].tolist(), "ke_drop": ke.tolist()},
+    }
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--dx", type=int, nargs="+", default=[20], help="1/dx values")
+    ap.add_argument("--variants", nargs="+", default=["B", "A"])
+    ap.add_argument("--angles", type=int, nargs="+", default=[60, 90, 120])
+    ap.add_argument("--starts", nargs="+", default=["rectangle", "other"])
+    ap.add_argument("--t-end", type=float, default=8.0)
+    ap.add_argument("--contact-line", default="image")
+    args = ap.parse_args()
+    data = json.loads(OUT.read_text()) if OUT.exists() else {"cases": []}
+    data["machine"] = f"{platform.processor() or platform.machine()}, {platform.system()}"
+    for inv in args.dx:
+        for variant in args.variants:
+            for angle in args.angles:
+                for start in args.starts:
+                    start = OTHER_START[angle] if start == "other" else start
+                    case = run_case(angle, variant, start, 1.0 / inv, args.t_end, args.contact_line)
+                    key = (angle, variant, start, inv, args.contact_line)
+                    data["cases"] = [c for c in data["cases"] if (c["angle_young"], c["variant"], c["start"],
+                                     round(1 / c["dx"]), c["contact_line"]) != key] + [case]
+                    OUT.write_text(json.dumps(data, indent=1))
+                    print(f"1/dx={inv} {args.contact_line}/{variant} θ_Y={angle} start={start}: "
+                          f"θ = {case['angle']:.2f} ± {case['angle_std']:.2f}  KE={case['ke_drop_late']:.2e}  "
+                          f"({case['wall_time_s']:.0f} s){'  FAILED' if case['failed'] else ''}", flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,279 @@
+"""Wall scenes (sessile drop, spreading drop, hydrostatic column) and drop-shape observables.
+
+Fast: the only simulations are a 300-step hydrostatic column (260 particles) and a short
+smoke run of a coarse sessile drop (630 particles).
+"""
+import functools
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import sphjax
+from sphjax import drop_shape, theory
+from sphjax.model import Particles
+from sphjax.neighbours import NeighbourSearch, pair_geometry
+from sphjax.physics.contact_line import image_phase
+from sphjax.scenes.wetting import hydrostatic_column, sessile_drop, spreading_drop, wall_rows
+
+# ----------------------------------------------------------------------------- builders
+
+
+def _wall_ys(scene):
+    x = np.asarray(scene.state.position)
+    wall = np.asarray(scene.particles.is_wall)
+    return np.unique(np.round(x[wall, 1] / scene.model.dx, 6)) * scene.model.dx
+
+
+def test_sessile_drop_defaults():
+    s = sessile_drop()
+    phase = np.asarray(s.particles.phase)
+    wall = np.asarray(s.particles.is_wall)
+    assert s.info["n_drop"] == int(np.sum((phase == 0) & ~wall)) == 450
+    assert s.info["area"] == pytest.approx(0.5)
+    assert s.info["young_angle"] == pytest.approx(90.0)
+    assert s.info["theory"]["R"] == pytest.approx(0.56419, abs=1e-5)
+    assert s.info["wall_y"] == 0.0 and s.info["centre_x"] == pytest.approx(1.5)
+    assert np.all(phase[wall] == 2) and np.all(np.asarray(s.state.velocity) == 0)
+    assert s.model.walls and s.model.contact_line == "image" and s.model.wall_stress == "B"
+    assert s.model.domain.periodic == (True, False)
+    assert s.info["n_fluid"] == 90 * 45 and s.info["n_wall"] == 2 * 3 * 90
+    # The drop block: 30 columns x 15 rows standing on the wall, centred.
+    x = np.asarray(s.state.position)[(phase == 0) & ~wall]
+    assert x[:, 1].min() == pytest.approx(1 / 60) and x[:, 1].max() == pytest.approx(0.5 - 1 / 60)
+    assert x[:, 0].mean() == pytest.approx(1.5)
+
+
+@pytest.mark.parametrize("start, shape", [("tall", (15, 30)), ("flat", (60, 7.5))])
+def test_sessile_starts_keep_the_area(start, shape):
+    s = sessile_drop(start=start)
+    assert s.info["n_drop"] == 450
+    x = np.asarray(s.state.position)[(np.asarray(s.particles.phase) == 0)]
+    cols = len(np.unique(np.round(x[:, 0] * 30, 6)))
+    rows = len(np.unique(np.round(x[:, 1] * 30, 6)))
+    assert cols == shape[0] and rows == math.ceil(shape[1])
+
+
+@pytest.mark.parametrize("h_factor", [1.0, 1.3])
+def test_walls_cover_the_cutoff(h_factor):
+    s = sessile_drop(h_factor=h_factor, dx=1 / 20)
+    dx, cutoff = s.model.dx, s.model.cutoff
+    rows = wall_rows(h_factor)
+    assert rows == math.ceil(3 * h_factor) and rows * dx >= cutoff - 1e-12
+    ys = _wall_ys(s)
+    bottom, top = ys[ys < 0], ys[ys > 0]
+    assert np.allclose(bottom, -(np.arange(rows)[::-1] + 0.5) * dx)
+    assert np.allclose(top, 1.5 + (np.arange(rows) + 0.5) * dx)
+    lo, hi = s.model.domain.lo, s.model.domain.hi
+    assert lo[1] == pytest.approx(-rows * dx - cutoff) and hi[1] == pytest.approx(1.5 + rows * dx + cutoff)
+    x = np.asarray(s.state.position)
+    assert np.all(x >= np.asarray(lo)) and np.all(x < np.asarray(hi))
+
+
+@pytest.mark.parametrize("sigmas", [dict(sigma_1w=0.0, sigma_2w=1.5), dict(sigma_1w=2.0, sigma_2w=0.5)])
+def test_no_equilibrium_angle_is_rejected(sigmas):
+    with pytest.raises(ValueError, match="no equilibrium") as err:
+        sessile_drop(**sigmas)
+    for name in ("sigma_1w", "sigma_2w", "sigma_12"):
+        assert name in str(err.value)
+
+
+def test_negative_sigma_and_bad_start_are_rejected():
+    with pytest.raises(ValueError, match="sigma_2w"):
+        sessile_drop(sigma_2w=-0.1)
+    with pytest.raises(ValueError, match="sigma_12"):
+        sessile_drop(sigma_12=0.0)
+    with pytest.raises(ValueError, match="start"):
+        sessile_drop(start="round")
+    with pytest.raises(ValueError, match="box_width"):
+        sessile_drop(box_width=3.01)
+
+
+def test_unknown_keyword_suggests_the_closest_name():
+    with pytest.raises(ValueError, match="did you mean 'sigma_1w'"):
+        sessile_drop(sigma_1W=0.5)
+    with pytest.raises(ValueError, match="did you mean 'eotvos'"):
+        spreading_drop(eotvo=2.0)
+    with pytest.raises(ValueError, match="did you mean 'depth'"):
+        hydrostatic_column(dept=1.0)
+
+
+def test_young_angles_of_the_paper():
+    assert sessile_drop(sigma_1w=1.0, sigma_2w=0.5).info["young_angle"] == pytest.approx(120.0)
+    s = sessile_drop(sigma_1w=0.5, sigma_2w=1.0)
+    assert s.info["young_angle"] == pytest.approx(60.0)
+    assert s.info["theory"]["height"] == pytest.approx(0.45113, abs=1e-5)
+    assert float(s.params.sigma_1w) == 0.5 and float(s.params.sigma_2w) == 1.0
+
+
+def test_spreading_drop_defaults():
+    s = spreading_drop()
+    assert s.info["n_drop"] == pytest.approx(math.pi / 2 * 900, rel=0.01)
+    assert s.info["young_angle"] == pytest.approx(90.0)
+    # Eo = Δρ g R0²/σ with Δρ = 1 − 0.1
+    assert -float(s.params.gravity[1]) == pytest.approx(1.0 / 0.9) and float(s.params.gravity[0]) == 0.0
+    assert s.info["theory"]["height"] == pytest.approx(0.883465, abs=1e-5)
+    assert s.info["e0"] == pytest.approx(1.0)
+    assert s.model.gravity and s.model.domain.length[0] == pytest.approx(8.0)
+    assert list(np.asarray(s.params.rho0)) == [1.0, 0.1]
+
+
+def test_spreading_drop_needs_a_heavier_drop():
+    with pytest.raises(ValueError, match="rho_drop > rho_ambient"):
+        spreading_drop(rho_ambient=1.0)
+    s = spreading_drop(eotvos=0.0, rho_ambient=1.0, dx=1 / 10)
+    assert not s.model.gravity and s.info["theory"]["height"] == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="eotvos"):
+        spreading_drop(eotvos=-1.0)
+
+
+# ----------------------------------------------------------------------------- image phases
+
+
+def test_image_phase_copies_the_column_above():
+    s = sessile_drop()
+    m = s.model
+    nbrs = NeighbourSearch(m).allocate(s.state.position)
+    pairs = pair_geometry(s.state.position, nbrs, m)
+    image = np.asarray(image_phase(pairs, s.particles, m.cutoff + 0.5 * m.skin * m.dx))
+    x = np.asarray(s.state.position)
+    wall = np.asarray(s.particles.is_wall)
+    phase = np.asarray(s.particles.phase)
+    col = np.floor(x[:, 0] / m.dx).astype(int)
+    first = ~wall & (x[:, 1] < m.dx)
+    above = dict(zip(col[first], phase[first]))
+    bottom = wall & (x[:, 1] < 0)
+    expected = np.array([above[c] for c in col[bottom]])
+    assert np.array_equal(image[bottom], expected)  # all three rows
+    assert np.sum(image[bottom] == 0) == 3 * 30  # the 30 columns under the drop
+    assert np.all(image[wall & (x[:, 1] > 0)] == 1)  # the lid sees only ambient
+    assert np.array_equal(image[~wall], phase[~wall])
+
+
+# ----------------------------------------------------------------------------- synthetic caps
+
+
+def _cap_scene(theta, dx, area=0.5, box_width=2.0, box_height=1.0):
+    """Lattice points inside the exact circular cap of area ``area`` and angle θ are the drop."""
+    base = sessile_drop(box_width=box_width, box_height=box_height, dx=dx)
+    cap = theory.circular_cap(area, theta)
+    x = np.asarray(base.state.position)
+    wall = np.asarray(base.particles.is_wall)
+    centre = np.array([box_width / 2, -cap["R"] * math.cos(math.radians(theta))])
+    inside = (np.sum((x - centre) ** 2, axis=1) < cap["R"] ** 2) & (x[:, 1] > 0)
+    phase = np.where(wall, 2, np.where(inside, 0, 1))
+    particles = Particles(phase=jnp.asarray(phase), mass=base.particles.mass, is_wall=base.particles.is_wall)
+    return base.replace(particles=particles), cap
+
+
+def _measure(scene, state=None):
+    def all_shapes(state):
+        return {name: getattr(drop_shape, name)(state, scene)
+                for name in ("contact_angle", "contact_angle_simple", "drop_height", "base_width")}
+    out = jax.jit(all_shapes)(scene.state if state is None else state)
+    return {k: float(v) for k, v in out.items()}
+
+
+@functools.lru_cache(maxsize=None)
+def _cap_measurements(theta, inv_dx):
+    scene, cap = _cap_scene(theta, 1.0 / inv_dx)
+    return _measure(scene), cap
+
+
+@pytest.mark.parametrize("theta", [60.0, 90.0, 120.0])
+@pytest.mark.parametrize("inv_dx", [30, 60])
+def test_cap_shape_observables(theta, inv_dx):
+    got, cap = _cap_measurements(theta, inv_dx)
+    dx = 1.0 / inv_dx
+    tol = 2.0 if inv_dx == 60 else 3.0
+    assert got["contact_angle"] == pytest.approx(theta, abs=tol)
+    assert got["drop_height"] == pytest.approx(cap["height"], abs=dx)
+    assert got["base_width"] == pytest.approx(cap["base"], abs=dx)
+
+
+def test_contact_angle_error_shrinks_with_dx():
+    err = {n: max(abs(_cap_measurements(t, n)[0]["contact_angle"] - t) for t in (60.0, 90.0, 120.0))
+           for n in (30, 60)}
+    assert err[60] < err[30]
+
+
+def test_contact_angle_simple_on_lattice_caps_has_the_right_side_of_90():
+    # On a lattice the outermost x of two rows differ by whole dx: a crude estimate.
+    assert _cap_measurements(60.0, 60)[0]["contact_angle_simple"] < 90.0
+    assert _cap_measurements(120.0, 60)[0]["contact_angle_simple"] > 90.0
+    assert _cap_measurements(90.0, 60)[0]["contact_angle_simple"] == pytest.approx(90.0, abs=1e-6)
+
+
+@pytest.mark.parametrize("theta", [45.0, 60.0, 120.0])
+def test_contact_angle_simple_on_sheared_rows(theta):
+    """Shear the 1 x 0.5 block so that its sides make exactly θ with the wall."""
+    s = sessile_drop(dx=1 / 20, box_width=2.0, box_height=1.0)
+    x = np.asarray(s.state.position).copy()
+    drop = (np.asarray(s.particles.phase) == 0) & ~np.asarray(s.particles.is_wall)
+    c = x[drop, 0].mean()
+    x[drop, 0] -= x[drop, 1] / math.tan(math.radians(theta)) * np.sign(x[drop, 0] - c)
+    state = s.state.replace(position=jnp.asarray(x))
+    assert _measure(s, state)["contact_angle_simple"] == pytest.approx(theta, abs=1e-6)
+
+
+def test_contact_angle_is_differentiable():
+    scene, _ = _cap_scene(60.0, 1 / 30)
+    grad = jax.grad(lambda x: drop_shape.contact_angle(scene.state.replace(position=x), scene))(scene.state.position)
+    grad = np.asarray(grad)
+    assert np.all(np.isfinite(grad)) and np.abs(grad).max() > 0
+    assert np.all(grad[np.asarray(scene.particles.is_wall)] == 0)
+
+
+def test_drop_shape_handles_a_drop_across_the_periodic_boundary():
+    scene, cap = _cap_scene(90.0, 1 / 30)
+    x = np.asarray(scene.state.position).copy()
+    length = scene.model.domain.length[0]
+    x[:, 0] = np.mod(x[:, 0] + 0.5 * length, length)  # the drop now straddles x = 0
+    got = _measure(scene, scene.state.replace(position=jnp.asarray(x)))
+    ref = _cap_measurements(90.0, 30)[0]
+    for key in ("contact_angle", "drop_height", "base_width"):
+        assert got[key] == pytest.approx(ref[key], abs=1e-9)
+
+
+# ----------------------------------------------------------------------------- runs
+
+
+def test_hydrostatic_column_settles_with_the_right_gradient():
+    scene = hydrostatic_column()
+    assert scene.info["n_fluid"] == 200 and scene.info["n_wall"] == 60
+    result = sphjax.simulate(scene, t_end=2.5, n_records=5)  # ~2000 steps: the start rings briefly
+    fluid = ~np.asarray(scene.particles.is_wall)
+    y = np.asarray(result.state.position)[fluid, 1]
+    p = np.asarray(result.state.pressure)[fluid]
+    rho, g, depth, h = 1.0, 1.0, 1.0, scene.model.h
+    slope_all = np.polyfit(y, p, 1)[0]
+    inner = (y > 3 * h) & (y < depth - 3 * h)
+    fit = np.polyfit(y[inner], p[inner], 1)
+    assert slope_all == pytest.approx(-rho * g, rel=0.01)
+    assert fit[0] == pytest.approx(-rho * g, rel=0.01)
+    residual = p[inner] - np.polyval(fit, y[inner])
+    assert np.sqrt(np.mean(residual**2)) < 5e-3 * rho * g * depth  # linear profile (measured: 1.5e-3)
+    # mean density stays ρ0, so p ≈ χ at mid-depth
+    assert np.polyval(fit, depth / 2) == pytest.approx(float(scene.params.chi), abs=0.01 * rho * g * depth)
+    drift = np.abs(np.asarray(result.state.position) - np.asarray(scene.state.position))[fluid].max()
+    assert drift < 0.01 * scene.model.dx
+    assert result.history["max_speed"].max() < 0.01 * math.sqrt(g * depth)
+
+
+def test_coarse_sessile_drop_runs_and_records_its_shape():
+    scene = sessile_drop(dx=1 / 15, box_width=2.0, box_height=1.0, sigma_1w=1.0, sigma_2w=0.5)
+    assert scene.info["n_drop"] == 112 and scene.particles.n == 450 + 180
+    dt = float(scene.params.dt)
+    result = sphjax.simulate(scene, t_end=60 * dt, n_records=2)
+    for key in ("contact_angle", "drop_height", "base_width", "kinetic_energy"):
+        assert np.all(np.isfinite(result.history[key])), key
+    assert result.history["base_width"][0] == pytest.approx(1.0)
+    assert result.history["drop_height"][0] == pytest.approx(8 / 15)
+
+
+@pytest.mark.parametrize("theta", [30.0, 150.0])
+def test_contact_angle_far_from_90(theta):
+    scene, _ = _cap_scene(theta, 1 / 30, box_width=3.0, box_height=1.0)
+    assert _measure(scene)["contact_angle"] == pytest.approx(theta, abs=2.0)
