@@ -2,7 +2,14 @@
 
     sphjax scenes                                   list the scenes and their parameters
     sphjax run periodic-drop --set dx=1/40 --t-end 0.5 --out drop.h5
+    sphjax run --resume drop.h5 [--t-end 1.0]       continue a killed (or finished) run
     sphjax plot drop.h5 --out drop.png
+
+`sphjax run` writes the .h5 file chunk by chunk (history rows after every record, a checkpoint
+after every record, snapshots every ``--snapshot-every`` records and at the end), so a killed
+run loses at most one record; ``--resume`` continues it from its last checkpoint and gives the
+same result as an uninterrupted run. A run that fails (NaN, blow-up, ...) prints the cause on
+stderr, keeps the last good state in the file and the plot, and exits with status 1.
 
 ``--set name=value`` values are Python literals (``0.025``, ``None``, ``(0, -1)``), simple
 arithmetic of numbers (``1/40``, ``2*0.1``), or else plain strings (``float32``).
@@ -168,26 +175,54 @@ def _build(name: str, settings: list[str]):
 
 
 def cmd_run(args) -> int:
-    """Build, simulate, write ``.h5`` + ``.xdmf`` + ``.png``, print the summary."""
-    from . import io, plotting
-    from .simulate import SimulationError, simulate
-    scene = _build(args.scene, args.set)
-    t_end = args.t_end if args.t_end is not None else float(scene.info.get("t_end", 1.0))
-    if not t_end > 0 or args.records < 1:
-        raise UsageError(f"--t-end must be > 0 and --records >= 1, got {t_end} and {args.records}")
-    out = Path(args.out) if args.out else Path(f"{args.scene.replace('_', '-')}.h5")
-    if not args.quiet:
-        print(f"{args.scene}: {scene.particles.n} particles, dt = {float(scene.params.dt):.4g}, "
-              f"t_end = {t_end:.4g}", flush=True)
+    """Build (or resume), simulate writing ``.h5`` chunk by chunk, then ``.xdmf`` + ``.png``, print the summary."""
+    from . import plotting
+    from .simulate import SimulationError, resume, simulate
+    if args.records < 1:
+        raise UsageError(f"--records must be >= 1, got {args.records}")
+    if args.snapshot_every < 0:
+        raise UsageError(f"--snapshot-every must be >= 0 (0: only the final state), got {args.snapshot_every}")
+    if args.t_end is not None and not args.t_end > 0:
+        raise UsageError(f"--t-end must be > 0, got {args.t_end}")
+    progress = False if args.quiet else None
     status = 0
-    try:
-        result = simulate(scene, t_end, n_records=args.records, progress=False if args.quiet else None)
-    except SimulationError as e:
-        print(f"sphjax: run failed: {e}", file=sys.stderr)
-        result, status = e.result, 1
-    io.write_result(out, result)
+    if args.resume:
+        if args.scene or args.set or args.out:
+            raise UsageError("--resume continues the run stored in its file: give no scene, --set or --out")
+        out = Path(args.resume)
+        if not out.is_file():
+            raise UsageError(f"no such file: {out}")
+        name = out.stem
+        if not args.quiet:
+            print(f"resuming {out}" + (f" to t_end = {args.t_end:.4g}" if args.t_end is not None else ""), flush=True)
+        try:
+            result = resume(out, t_end=args.t_end, progress=progress)
+        except SimulationError as e:
+            print(f"sphjax: {e}", file=sys.stderr)
+            result, status = e.result, 1
+        except (ValueError, OSError, KeyError) as e:
+            raise UsageError(f"cannot resume {out}: {e}") from None
+        scene = result.scene
+    else:
+        if not args.scene:
+            raise UsageError("give a scene to run (see `sphjax scenes`) or --resume FILE.h5")
+        scene = _build(args.scene, args.set)
+        name = args.scene
+        t_end = args.t_end if args.t_end is not None else float(scene.info.get("t_end", 1.0))
+        out = Path(args.out) if args.out else Path(f"{args.scene.replace('_', '-')}.h5")
+        if not args.quiet:
+            print(f"{args.scene}: {scene.particles.n} particles, dt = {float(scene.params.dt):.4g}, "
+                  f"t_end = {t_end:.4g}", flush=True)
+        try:
+            result = simulate(scene, t_end, n_records=args.records, progress=progress, out=out,
+                              snapshot_every=args.snapshot_every or None)
+        except SimulationError as e:
+            print(f"sphjax: {e}", file=sys.stderr)
+            result, status = e.result, 1
+        except (ValueError, TypeError) as e:
+            raise UsageError(str(e)) from None
     png = out.with_suffix(".png")
-    plotting.save_snapshot_png(png, result.state, scene, title=args.scene, history=result.history)
+    plotting.save_snapshot_png(png, result.state, scene, title=name, history=result.history)
     lines = run_summary(result) + (summary_lines(result) if status == 0 else [])
     print("\n".join(lines))
     if not args.quiet:
@@ -218,11 +253,16 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("scenes", help="list the scenes and their parameters").set_defaults(func=cmd_scenes)
     run = sub.add_parser("run", help="run a scene, write HDF5 + XDMF + PNG, print a summary")
-    run.add_argument("scene")
+    run.add_argument("scene", nargs="?", help="the scene (see `sphjax scenes`); omit with --resume")
     run.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="a scene parameter")
     run.add_argument("--t-end", type=float, default=None, help="end time (default: the scene's)")
     run.add_argument("--out", default=None, help="output .h5 file (default: <scene>.h5)")
     run.add_argument("--records", type=int, default=50, help="number of history records (default 50)")
+    run.add_argument("--snapshot-every", type=int, default=0, metavar="N",
+                     help="store a snapshot every N records (default 0: only the final state)")
+    run.add_argument("--resume", default=None, metavar="FILE.h5",
+                     help="continue the run stored in FILE.h5 from its last checkpoint (to --t-end, "
+                          "default the file's t_end), appending to the file")
     run.add_argument("--quiet", action="store_true", help="no progress output")
     run.set_defaults(func=cmd_run)
     plot = sub.add_parser("plot", help="plot the last snapshot and history of a result file")

@@ -7,9 +7,13 @@ import math
 import jax.numpy as jnp
 import numpy as np
 
-from .. import scales
+from .. import scales, validation
 from ..integrate import time_step_limits
-from ..model import Domain, Model, Params, Particles, Scene, State
+from ..model import DTYPES, Domain, Model, Params, Particles, Scene, State
+
+# Keywords every builder accepts on top of its own (check_kwargs lets them through; assemble
+# reads them from the builder's kwargs, so a builder need not pass them on explicitly).
+UNIVERSAL_KWARGS = {"allow_unstable_dt": False}
 
 
 def lattice(lo, hi, dx: float) -> np.ndarray:
@@ -19,29 +23,48 @@ def lattice(lo, hi, dx: float) -> np.ndarray:
     return np.stack([g.ravel() for g in grid], axis=-1)
 
 
+def _as_floats(name: str, v) -> np.ndarray:
+    if isinstance(v, (str, bytes, bool, np.bool_)) or (isinstance(v, (list, tuple)) and
+                                                      any(isinstance(e, (str, bytes, bool)) for e in v)):
+        raise TypeError(f"{name} must be a number, got {v!r}")
+    try:
+        return np.asarray(v, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be a number, got {v!r}") from None
+
+
 def require_positive(**values):
-    """Raise ValueError naming the first parameter that is not > 0."""
+    """Raise ValueError naming the first parameter that is not > 0 (TypeError if not a number);
+    None values are skipped (they mean "choose by the rule")."""
     for name, v in values.items():
         if v is None:
             continue
-        arr = np.asarray(v, dtype=float)
+        arr = _as_floats(name, v)
         if not np.all(np.isfinite(arr)) or not np.all(arr > 0):
             raise ValueError(f"{name} must be > 0 (and finite), got {v}")
 
 
 def require_range(name: str, value, lo=None, hi=None):
-    if (lo is not None and not value >= lo) or (hi is not None and not value <= hi):
+    """Raise ValueError unless lo <= value <= hi (TypeError if not a number); None is skipped."""
+    if value is None:
+        return
+    arr = _as_floats(name, value)
+    if not np.all(np.isfinite(arr)) or (lo is not None and not np.all(arr >= lo)) or (hi is not None and not np.all(arr <= hi)):
         raise ValueError(f"{name} must lie in [{lo if lo is not None else '-inf'}, "
                          f"{hi if hi is not None else 'inf'}], got {value}")
 
 
 def check_kwargs(builder: str, given: dict, allowed):
-    """Unknown keyword -> ValueError that suggests the closest allowed name."""
+    """Unknown keyword -> ValueError that suggests the closest allowed name. The keywords of
+    `UNIVERSAL_KWARGS` (allow_unstable_dt) are allowed for every builder."""
+    names = set(allowed) | set(UNIVERSAL_KWARGS)
     for key in given:
-        if key not in allowed:
-            close = difflib.get_close_matches(key, list(allowed), n=1)
+        if key not in names:
+            close = difflib.get_close_matches(key, sorted(names), n=1)
             hint = f"; did you mean '{close[0]}'?" if close else ""
-            raise ValueError(f"{builder}: unknown parameter '{key}'{hint} Allowed: {', '.join(sorted(allowed))}")
+            raise ValueError(f"{builder}: unknown parameter '{key}'{hint} Allowed: {', '.join(sorted(names))}")
+    if "allow_unstable_dt" in given and not isinstance(given["allow_unstable_dt"], (bool, np.bool_)):
+        raise TypeError(f"{builder}: allow_unstable_dt must be True or False, got {given['allow_unstable_dt']!r}")
 
 
 def assemble(*, name: str, kwargs: dict, position, phase, is_wall, domain: Domain, dx: float,
@@ -50,16 +73,53 @@ def assemble(*, name: str, kwargs: dict, position, phase, is_wall, domain: Domai
              chi_factor: float = 2.0, chi: float | None = None, sound_speed: float | None = None,
              dt: float | None = None, dt_factor: float = 1.0, dtype: str = "float64",
              contact_line: str = "none", wall_stress: str = "B", no_slip: bool = True,
-             info: dict | None = None) -> Scene:
+             info: dict | None = None, allow_unstable_dt: bool | None = None) -> Scene:
     """Build a `Scene` from particles and physical data, choosing c, p0, χ and Δt by the
-    documented rules (`sphjax.scales`, `sphjax.integrate.time_step_limits`) unless given."""
+    documented rules (`sphjax.scales`, `sphjax.integrate.time_step_limits`) unless given.
+
+    Validates what every scene is made of (ValueError / TypeError naming the parameter):
+    positive dx, h_factor, densities, viscosities, δ, dt, dt_factor, sound speed; χ >= 0; σ >= 0
+    (each entry named, e.g. sigma_12); every fluid phase non-empty; all particles inside the box
+    and no two closer than dx/2 (`validation.check_positions`, O(N log N)); and dt not above the
+    stable time step ``info["dt_stable"]`` (the smallest of the criteria) unless
+    ``allow_unstable_dt=True`` (None: taken from the builder's ``kwargs``, default False).
+
+    ``info`` gets, besides the builder's own entries: name, kwargs, sound_speed (max c), dt_limits,
+    dt_stable, allow_unstable_dt, n_fluid, n_wall, delta, length, velocity_scale (the U the sound
+    speed was chosen for, at least (|g| max(H, L))^(1/2); `sphjax.failures` bounds the kinetic
+    energy with it).
+    """
+    if allow_unstable_dt is None:
+        allow_unstable_dt = kwargs.get("allow_unstable_dt", UNIVERSAL_KWARGS["allow_unstable_dt"])
+    if not isinstance(allow_unstable_dt, (bool, np.bool_)):
+        raise TypeError(f"{name}: allow_unstable_dt must be True or False, got {allow_unstable_dt!r}")
     require_positive(dx=dx, h_factor=h_factor, rho0=rho0, eta=eta, dt=dt, dt_factor=dt_factor,
-                     sound_speed=sound_speed)
-    if np.any(np.asarray(sigma) < 0):
-        raise ValueError(f"surface tensions must be >= 0, got sigma matrix {np.asarray(sigma).tolist()}")
+                     sound_speed=sound_speed, delta=delta, length=length, u_max=u_max)
+    require_range("chi", chi, lo=0.0)
+    require_range("chi_factor", chi_factor, lo=0.0)
+    require_range("height", height, lo=0.0)
+    if dtype not in DTYPES:
+        raise ValueError(f"dtype must be one of {DTYPES}, got {dtype!r}")
+    rho0, eta = list(np.atleast_1d(_as_floats("rho0", rho0))), list(np.atleast_1d(_as_floats("eta", eta)))
     dim, P = domain.dim, len(rho0)
+    if len(eta) != P:
+        raise ValueError(f"eta must have one viscosity per phase ({P}), got {len(eta)}")
+    sigma = np.asarray(_as_floats("sigma", sigma))
+    validation.check_sigma(sigma, P, "sigma")
+    g = _as_floats("gravity", gravity)
+    if g.shape != (dim,) or not np.isfinite(g).all():
+        raise ValueError(f"gravity must be {dim} finite numbers, got {gravity}")
+    phase = np.asarray(phase)
+    is_wall = np.asarray(is_wall, dtype=bool)
+    if np.issubdtype(phase.dtype, np.integer):
+        phase = phase.astype(np.int32)
+    validation.check_particles(phase, is_wall, P)
+    position = np.asarray(position, dtype=float)
+    if position.shape != (len(phase), dim):
+        raise ValueError(f"position must have shape [{len(phase)}, {dim}] (one row per particle), got {list(position.shape)}")
+    validation.check_positions(position, domain, dx)
+
     h = h_factor * dx
-    g = np.asarray(gravity, dtype=float)
     g_mag = float(np.linalg.norm(g))
     sigma_max = float(np.max(sigma)) if np.size(sigma) else 0.0
     sigma_ff = float(np.max(sigma[:P, :P])) if P > 1 else 0.0
@@ -71,13 +131,18 @@ def assemble(*, name: str, kwargs: dict, position, phase, is_wall, domain: Domai
     if chi is None:
         chi = scales.background_pressure(sigma_max, dx, length, max(rho0), g_mag, height, h_factor, chi_factor)
     c_max = math.sqrt(7.0 * p0 / min(rho0))
-    limits = time_step_limits(h, c_max, u_max, min(e / r for e, r in zip(eta, rho0)), g_mag, sigma_max, min(rho0))
+    limits = time_step_limits(h, c_max, u_max, max(e / r for e, r in zip(eta, rho0)), g_mag, sigma_max, min(rho0))
     dt_stable = min(limits.values())
+    which = "dt" if dt is not None else "dt_factor"
     dt = dt_factor * dt_stable if dt is None else dt
+    if dt > dt_stable * (1.0 + 1e-9) and not allow_unstable_dt:
+        crit = ", ".join(f"{k} {v:.4g}" for k, v in limits.items() if math.isfinite(v))
+        given = f"dt={dt:.4g}" if which == "dt" else f"dt_factor={dt_factor} (dt = {dt:.4g})"
+        raise ValueError(f"{name}: {given} exceeds the stable time step dt_stable = {dt_stable:.4g}, the smallest of "
+                         f"the criteria ({crit}); allowed: dt <= {dt_stable:.4g} (dt_factor <= 1). "
+                         f"Pass allow_unstable_dt=True to run with it anyway")
 
     ftype = jnp.float64 if dtype == "float64" else jnp.float32
-    phase = np.asarray(phase, dtype=np.int32)
-    is_wall = np.asarray(is_wall, dtype=bool)
     rho_of = np.where(is_wall, rho0[0], np.asarray(rho0)[np.clip(phase, 0, P - 1)])
     mass = rho_of * dx**dim
     model = Model(dim=dim, n_phases=P, dx=dx, h=h, domain=domain, walls=bool(is_wall.any()),
@@ -91,8 +156,11 @@ def assemble(*, name: str, kwargs: dict, position, phase, is_wall, domain: Domai
     params = Params(sigma=jnp.asarray(sigma, ftype), rho0=jnp.asarray(rho0, ftype), eta=jnp.asarray(eta, ftype),
                     p0=jnp.asarray(p0, ftype), chi=jnp.asarray(chi, ftype), gravity=jnp.asarray(g, ftype),
                     dt=jnp.asarray(dt, ftype))
+    velocity_scale = max(u_max, math.sqrt(g_mag * max(height, length)))
     meta = {"name": name, "kwargs": dict(kwargs), "sound_speed": c_max, "dt_limits": limits,
-            "dt_stable": dt_stable, "n_fluid": int((~is_wall).sum()), "n_wall": int(is_wall.sum())}
+            "dt_stable": dt_stable, "allow_unstable_dt": bool(allow_unstable_dt),
+            "n_fluid": int((~is_wall).sum()), "n_wall": int(is_wall.sum()), "delta": float(delta),
+            "length": float(length), "velocity_scale": float(velocity_scale)}
     meta.update(info or {})
     return Scene(state=state, particles=particles, params=params, model=model, info=meta)
 

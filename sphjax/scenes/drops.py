@@ -6,16 +6,27 @@ import math
 import numpy as np
 
 from ..model import Domain
-from .base import assemble, check_kwargs, lattice, require_positive, sigma_matrix
+from ..model import DTYPES
+from .base import assemble, check_kwargs, lattice, require_positive, require_range, sigma_matrix
 
 _COMMON = dict(dx=None, sigma=1.0, rho_drop=1.0, rho_ambient=1.0, eta_drop=0.1, eta_ambient=0.1,
                h_factor=1.0, dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=2.0,
-               sound_speed=None, delta=0.01)
+               sound_speed=None, delta=0.01, allow_unstable_dt=False)
+
+
+def _check_common(name: str, kw: dict):
+    """The shared keywords, before any arithmetic uses them (errors name the keyword)."""
+    require_positive(box=kw["box"], dx=kw["dx"], sigma=kw["sigma"], rho_drop=kw["rho_drop"],
+                     rho_ambient=kw["rho_ambient"], eta_drop=kw["eta_drop"], eta_ambient=kw["eta_ambient"],
+                     h_factor=kw["h_factor"], dt=kw["dt"], dt_factor=kw["dt_factor"],
+                     sound_speed=kw["sound_speed"], delta=kw["delta"])
+    require_range("chi", kw["chi"], lo=0.0)
+    require_range("chi_factor", kw["chi_factor"], lo=0.0)
+    if kw["dtype"] not in DTYPES:
+        raise ValueError(f"{name}: dtype must be one of {DTYPES}, got {kw['dtype']!r}")
 
 
 def _two_phase_box(name, kwargs, box, inside, dx, length, **kw):
-    require_positive(box=box, dx=dx, sigma=kw["sigma"], rho_drop=kw["rho_drop"],
-                     rho_ambient=kw["rho_ambient"], eta_drop=kw["eta_drop"], eta_ambient=kw["eta_ambient"])
     if box / dx < 8:
         raise ValueError(f"dx={dx} is too coarse for box={box}: need box/dx >= 8")
     x = lattice((0.0, 0.0), (box, box), dx)
@@ -28,7 +39,7 @@ def _two_phase_box(name, kwargs, box, inside, dx, length, **kw):
         rho0=[kw["rho_drop"], kw["rho_ambient"]], eta=[kw["eta_drop"], kw["eta_ambient"]],
         sigma=sigma_matrix(2, False, sigma_12=kw["sigma"]), gravity=(0.0, 0.0), length=length,
         delta=kw["delta"], chi_factor=kw["chi_factor"], chi=kw["chi"], sound_speed=kw["sound_speed"],
-        dt=kw["dt"], dt_factor=kw["dt_factor"], dtype=kw["dtype"],
+        dt=kw["dt"], dt_factor=kw["dt_factor"], dtype=kw["dtype"], allow_unstable_dt=kw["allow_unstable_dt"],
         info={"centre": (box / 2, box / 2), "n_drop": int((phase == 0).sum())})
 
 
@@ -37,14 +48,16 @@ def periodic_drop(**kwargs):
 
     radius=0.25, box=1.0, dx=1/40, sigma=1 (σ¹²), rho_drop=1, rho_ambient=1, eta_drop=0.1,
     eta_ambient=0.1, h_factor=1 (h/Δx), dtype="float64", dt=None (from the criteria),
-    dt_factor=1, chi=None / chi_factor=2 (background pressure rule), sound_speed=None, delta=0.01.
+    dt_factor=1, chi=None / chi_factor=2 (background pressure rule), sound_speed=None, delta=0.01,
+    allow_unstable_dt=False (True: accept a dt above the stable time step ``info["dt_stable"]``).
     ``info["radius_discrete"]`` is the radius of a circle with the drop's lattice area.
     """
     allowed = dict(_COMMON, radius=0.25, box=1.0, dx=1 / 40)
     check_kwargs("periodic_drop", kwargs, allowed)
     kw = dict(allowed, **kwargs)
+    _check_common("periodic_drop", kw)
+    require_positive(radius=kw["radius"])
     radius, box = kw.pop("radius"), kw.pop("box")
-    require_positive(radius=radius)
     if radius >= box / 2 - 3 * kw["dx"]:
         raise ValueError(f"radius={radius} must be < box/2 - 3 dx = {box / 2 - 3 * kw['dx']} (the drop must not touch its images)")
     c = np.array([box / 2, box / 2])
@@ -64,8 +77,9 @@ def square_drop(**kwargs):
     allowed = dict(_COMMON, side=0.5, box=1.0, dx=1 / 40)
     check_kwargs("square_drop", kwargs, allowed)
     kw = dict(allowed, **kwargs)
+    _check_common("square_drop", kw)
+    require_positive(side=kw["side"])
     side, box = kw.pop("side"), kw.pop("box")
-    require_positive(side=side)
     if side >= box - 6 * kw["dx"]:
         raise ValueError(f"side={side} must be < box - 6 dx = {box - 6 * kw['dx']}")
     c = box / 2

@@ -1,0 +1,248 @@
+"""Failure detection for `sphjax.simulate`: what counts as a failed run, checked every step.
+
+Inside each jitted chunk every step's new state is reduced to one flag per cause (`step_flags`,
+a handful of O(N) reductions next to the O(N·K) pair passes, no host sync); the chunk freezes at
+the first step with a raised flag and returns both the last good state and the first bad one.
+On the host, `diagnose` turns the bad state into a message naming the worst particles.
+
+The causes, in the order of priority used to name *the* cause when several fire in one step:
+
+``nan``               a non-finite position, velocity, density or pressure (any particle).
+``left_domain``       a particle outside the `Domain` ``[lo, hi)`` on a non-periodic axis.
+``wall_penetration``  a fluid particle below the bottom wall surface ``info["wall_y"]`` or above
+                      the lid surface ``info["lid_y"]`` (the y axis, axis 1), by more than
+                      ``wall_margin`` dx. Scenes without these keys are not checked for it.
+``density``           max over fluid particles of ``|ρ/ρ0 − 1|`` above ``max_density_error``
+                      (default 10 × the scene's design density variation δ, ``info["delta"]``,
+                      i.e. 0.1 for the default δ = 0.01).
+``kinetic_energy``    total fluid kinetic energy above ``ke_factor`` (100) × max(E_ref, E_seen),
+                      see below.
+``neighbour_overflow``  (host side) the neighbour list kept overflowing after re-allocations.
+
+The kinetic-energy rule. A capillary / gravity flow without forcing can only turn its initial
+energy into motion, so the kinetic energy stays below the energy available at the start:
+
+    E_ref = E_k(0) + ½ M (U² + (δ c)²)
+
+with M the fluid mass, U the velocity scale the scene was built with (``info["velocity_scale"]``:
+max((σ/(ρ_min L))^(1/2), (|g| H)^(1/2)), the capillary and gravity velocities), c the sound speed
+and δ the design density variation ((δc)² is the acoustic velocity of a δ-compression, so the
+floor is never zero). For the periodic drop ½ M U² = ½ σ A/L ≈ 2 σ against a surface energy of
+2πRσ ≈ 1.6 σ. E_seen is the largest total kinetic energy of all steps of the chunks before the
+current one; including it keeps scenes with a genuinely energetic flow (an initial velocity
+field, forcing the estimate misses) from being flagged, at the price that a blow-up slower than
+a factor ``ke_factor`` per chunk is left to the density and NaN checks. The relaxation transients
+of periodic_drop and square_drop (E_k rising from 0 to ≈ 0.01–0.1 E_ref, then decaying) stay
+three orders of magnitude below the bound.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import jax.numpy as jnp
+import numpy as np
+
+from .model import Scene, State
+
+CAUSES = ("nan", "left_domain", "wall_penetration", "density", "kinetic_energy")
+HOST_CAUSES = ("neighbour_overflow",)
+WALL_AXIS = 1  # "wall_y" / "lid_y" are heights along axis 1
+N_WORST = 5
+
+
+@dataclasses.dataclass(frozen=True)
+class Limits:
+    """Bounds of the failure checks (see the module docstring).
+
+    max_density_error  bound on max|ρ/ρ0 − 1| of fluid particles; None: 10 × ``info["delta"]``
+                       (0.1 for scenes without it).
+    ke_factor          kinetic-energy blow-up factor over max(E_ref, E_seen).
+    wall_margin        tolerated distance (in dx) of a fluid particle beyond a wall surface.
+    """
+
+    max_density_error: float | None = None
+    ke_factor: float = 100.0
+    wall_margin: float = 0.0
+
+    def __post_init__(self):
+        if self.max_density_error is not None and not (
+                _is_number(self.max_density_error) and self.max_density_error > 0):
+            raise ValueError(f"max_density_error must be a number > 0 (or None), got {self.max_density_error!r}")
+        if not (_is_number(self.ke_factor) and self.ke_factor > 1):
+            raise ValueError(f"ke_factor must be a number > 1, got {self.ke_factor!r}")
+        if not (_is_number(self.wall_margin) and self.wall_margin >= 0):
+            raise ValueError(f"wall_margin must be a number >= 0, got {self.wall_margin!r}")
+
+    def density_bound(self, scene: Scene) -> float:
+        if self.max_density_error is not None:
+            return float(self.max_density_error)
+        return 10.0 * float(scene.info.get("delta", 0.01))
+
+
+def _is_number(x) -> bool:
+    return isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+# ----------------------------------------------------------------------------- scales and bounds
+
+
+def velocity_scale(scene: Scene) -> float:
+    """``info["velocity_scale"]`` or, for scenes built elsewhere, the same rule from Params:
+    max((σ_max/(ρ_min L))^(1/2), (|g| L)^(1/2)) with L the smallest box length."""
+    if "velocity_scale" in scene.info:
+        return float(scene.info["velocity_scale"])
+    p = scene.params
+    length = min(scene.model.domain.length)
+    sigma = float(np.max(np.asarray(p.sigma))) if np.size(p.sigma) else 0.0
+    g = float(np.linalg.norm(np.asarray(p.gravity)))
+    return max(math.sqrt(sigma / (float(np.min(np.asarray(p.rho0))) * length)), math.sqrt(g * length))
+
+
+def reference_energy(scene: Scene, state: State) -> float:
+    """E_ref = E_k(state) + ½ M (U² + (δ c)²) of the module docstring (host floats)."""
+    fluid = ~np.asarray(scene.particles.is_wall)
+    mass = np.asarray(scene.particles.mass, dtype=float)[fluid]
+    v2 = np.sum(np.asarray(state.velocity, dtype=float)[fluid] ** 2, axis=-1)
+    ek0 = 0.5 * float(np.sum(mass * v2))
+    delta = float(scene.info.get("delta", 0.01))
+    c = float(scene.info.get("sound_speed", math.sqrt(7.0 * float(scene.params.p0) / float(np.min(np.asarray(scene.params.rho0))))))
+    return ek0 + 0.5 * float(np.sum(mass)) * (velocity_scale(scene) ** 2 + (delta * c) ** 2)
+
+
+def bounds(scene: Scene, limits: Limits, ke_bound: float) -> dict:
+    """The check bounds as arrays for the jitted chunk (dynamic: changing them never recompiles).
+
+    ``lo``/``hi`` ``[d]``: domain bounds on non-periodic axes, ∓inf on periodic ones;
+    ``wall_lo``/``wall_hi``: the wall surfaces (minus/plus the margin), ∓inf without walls;
+    ``max_density_error`` and ``ke_bound``.
+    """
+    m = scene.model
+    ftype = m.float_dtype
+    lo = [l if not p else -np.inf for l, p in zip(m.domain.lo, m.domain.periodic)]
+    hi = [h if not p else np.inf for h, p in zip(m.domain.hi, m.domain.periodic)]
+    margin = limits.wall_margin * m.dx
+    wall_lo = float(scene.info["wall_y"]) - margin if scene.info.get("wall_y") is not None else -np.inf
+    wall_hi = float(scene.info["lid_y"]) + margin if scene.info.get("lid_y") is not None else np.inf
+    if m.dim <= WALL_AXIS:
+        wall_lo, wall_hi = -np.inf, np.inf
+    return {"lo": jnp.asarray(lo, ftype), "hi": jnp.asarray(hi, ftype),
+            "wall_lo": jnp.asarray(wall_lo, ftype), "wall_hi": jnp.asarray(wall_hi, ftype),
+            "max_density_error": jnp.asarray(limits.density_bound(scene), ftype),
+            "ke_bound": jnp.asarray(ke_bound, ftype)}
+
+
+# ----------------------------------------------------------------------------- the jitted checks
+
+
+def _density_deviation(state, particles, params, n_phases):
+    rho0 = params.rho0[jnp.clip(particles.phase, 0, n_phases - 1)]
+    return jnp.abs(state.density / rho0 - 1.0)
+
+
+def step_flags(state: State, particles, params, model, b: dict):
+    """``(flags[len(CAUSES)] bool, total fluid kinetic energy)`` of one state; jittable."""
+    fluid = ~particles.is_wall
+    finite = (jnp.all(jnp.isfinite(state.position)) & jnp.all(jnp.isfinite(state.velocity))
+              & jnp.all(jnp.isfinite(state.density)) & jnp.all(jnp.isfinite(state.pressure)))
+    x = state.position
+    outside = jnp.any((x < b["lo"]) | (x >= b["hi"]))
+    if model.dim > WALL_AXIS:
+        y = x[:, WALL_AXIS]
+        penetrated = jnp.any(fluid & ((y < b["wall_lo"]) | (y > b["wall_hi"])))
+    else:
+        penetrated = jnp.zeros((), bool)
+    dens = jnp.max(jnp.where(fluid, _density_deviation(state, particles, params, model.n_phases), 0.0))
+    ke = jnp.sum(jnp.where(fluid, 0.5 * particles.mass * jnp.sum(state.velocity**2, axis=-1), 0.0))
+    flags = jnp.stack([~finite, outside, penetrated, dens > b["max_density_error"], ke > b["ke_bound"]])
+    return flags, ke
+
+
+# ----------------------------------------------------------------------------- host-side diagnosis
+
+
+def _top(values: np.ndarray, candidates: np.ndarray, n: int = N_WORST) -> np.ndarray:
+    """Indices of the ``n`` largest ``values`` among ``candidates`` (bool mask), largest first."""
+    idx = np.flatnonzero(candidates)
+    if idx.size == 0:
+        return idx
+    order = np.argsort(-values[idx], kind="stable")[:n]
+    return idx[order]
+
+
+def _fmt(v) -> str:
+    v = np.asarray(v)
+    if v.ndim == 0:
+        return f"{float(v):.4g}"
+    return "(" + ", ".join(f"{float(a):.4g}" for a in v) + ")"
+
+
+def diagnose(state: State, scene: Scene, b: dict, flags) -> list[dict]:
+    """One entry per raised flag, in priority order: ``{"cause", "text", "worst": [(index, value)]}``.
+
+    ``text`` says what was measured against which bound; ``worst`` lists up to five particles
+    (index into the scene's particle arrays, and the offending value).
+    """
+    flags = np.asarray(flags)
+    fluid = ~np.asarray(scene.particles.is_wall)
+    x = np.asarray(state.position, dtype=float)
+    v = np.asarray(state.velocity, dtype=float)
+    rho = np.asarray(state.density, dtype=float)
+    p = np.asarray(state.pressure, dtype=float)
+    out = []
+    for cause, raised in zip(CAUSES, flags):
+        if not raised:
+            continue
+        if cause == "nan":
+            bad = ~(np.isfinite(x).all(1) & np.isfinite(v).all(1) & np.isfinite(rho) & np.isfinite(p))
+            fields = [n for n, a in (("position", x), ("velocity", v), ("density", rho), ("pressure", p))
+                      if not np.isfinite(a).all()]
+            idx = np.flatnonzero(bad)[:N_WORST]
+            worst = [(int(i), "non-finite") for i in idx]
+            text = f"non-finite {', '.join(fields)} in {int(bad.sum())} particle(s)"
+        elif cause == "left_domain":
+            lo, hi = np.asarray(b["lo"], float), np.asarray(b["hi"], float)
+            excess = np.max(np.maximum(lo - x, x - hi), axis=1)
+            out_mask = np.any((x < lo) | (x >= hi), axis=1)
+            idx = _top(excess, out_mask)
+            worst = [(int(i), _fmt(x[i])) for i in idx]
+            box = ", ".join(f"[{l:.4g}, {h:.4g})" for l, h, per in
+                            zip(scene.model.domain.lo, scene.model.domain.hi, scene.model.domain.periodic) if not per)
+            text = f"{int(out_mask.sum())} particle(s) outside the domain {box} on its non-periodic axes (positions)"
+        elif cause == "wall_penetration":
+            y = x[:, WALL_AXIS]
+            wl, wh = float(b["wall_lo"]), float(b["wall_hi"])
+            depth = np.maximum(wl - y, y - wh)
+            mask = fluid & ((y < wl) | (y > wh))
+            idx = _top(depth, mask)
+            worst = [(int(i), f"y = {y[i]:.4g}") for i in idx]
+            surfaces = " and ".join(s for s in (f"y >= {wl:.4g}" if np.isfinite(wl) else "",
+                                                f"y <= {wh:.4g}" if np.isfinite(wh) else "") if s)
+            text = f"{int(mask.sum())} fluid particle(s) inside a wall (fluid must stay at {surfaces})"
+        elif cause == "density":
+            phase = np.clip(np.asarray(scene.particles.phase), 0, scene.model.n_phases - 1)
+            dev = np.abs(rho / np.asarray(scene.params.rho0, float)[phase] - 1.0)
+            dev = np.where(fluid, dev, 0.0)
+            idx = _top(dev, fluid & np.isfinite(dev))
+            worst = [(int(i), f"ρ/ρ0 − 1 = {rho[i] / float(np.asarray(scene.params.rho0)[phase[i]]) - 1:+.4g}")
+                     for i in idx]
+            text = (f"density deviation max|ρ/ρ0 − 1| = {float(np.nanmax(dev)):.4g} above "
+                    f"max_density_error = {float(b['max_density_error']):.4g}")
+        else:  # kinetic_energy
+            m = np.asarray(scene.particles.mass, float)
+            ke = 0.5 * float(np.sum(np.where(fluid, m * np.sum(v**2, 1), 0.0)))
+            speed = np.sqrt(np.sum(v**2, 1))
+            idx = _top(speed, fluid & np.isfinite(speed))
+            worst = [(int(i), f"|v| = {speed[i]:.4g}") for i in idx]
+            text = f"kinetic energy {ke:.4g} above the blow-up bound {float(b['ke_bound']):.4g}"
+        out.append({"cause": cause, "text": text, "worst": worst})
+    return out
+
+
+def describe(found: list[dict]) -> str:
+    """One line per cause: ``cause: text; worst particles #i (value), ...``."""
+    lines = []
+    for item in found:
+        worst = ", ".join(f"#{i} ({val})" for i, val in item["worst"])
+        lines.append(f"{item['cause']}: {item['text']}" + (f"; worst particles {worst}" if worst else ""))
+    return "\n  ".join(lines)
