@@ -24,10 +24,11 @@ WALL_TENSIONS = {60: (0.5, 1.0), 90: (0.0, 0.0), 120: (1.0, 0.5)}  # (σ¹ʷ, σ
 OTHER_START = {60: "flat", 90: "tall", 120: "tall"}
 
 
-def run_case(angle: int, variant: str, start: str, dx: float, t_end: float, contact_line: str = "image") -> dict:
+def run_case(angle: int, variant: str, start: str, dx: float, t_end: float, contact_line: str = "image",
+             no_slip: bool = True) -> dict:
     s1w, s2w = WALL_TENSIONS[angle]
     scene = sphjax.scenes.sessile_drop(sigma_1w=s1w, sigma_2w=s2w, dx=dx, start=start,
-                                       wall_stress=variant, contact_line=contact_line)
+                                       wall_stress=variant, contact_line=contact_line, no_slip=no_slip)
     started = time.time()
     try:
         result = sphjax.simulate(scene, t_end, n_records=40, progress=False)
@@ -40,6 +41,7 @@ def run_case(angle: int, variant: str, start: str, dx: float, t_end: float, cont
     ke = h["kinetic_energy"][:, 0]
     return {
         "angle_young": angle, "variant": variant, "contact_line": contact_line, "start": start,
+        "no_slip": no_slip,
         "dx": dx, "t_end": float(h["t"][-1]), "failed": failed,
         "angle": float(np.mean(h["contact_angle"][late])), "angle_std": float(np.std(h["contact_angle"][late])),
         "angle_final": float(h["contact_angle"][-1]), "height": float(np.mean(h["drop_height"][late])),
@@ -58,6 +60,7 @@ def main():
     ap.add_argument("--starts", nargs="+", default=["rectangle", "other"])
     ap.add_argument("--t-end", type=float, default=8.0)
     ap.add_argument("--contact-line", default="image")
+    ap.add_argument("--free-slip", action="store_true", help="free-slip walls (default no-slip)")
     args = ap.parse_args()
     data = json.loads(OUT.read_text()) if OUT.exists() else {"cases": []}
     data["machine"] = f"{platform.processor() or platform.machine()}, {platform.system()}"
@@ -66,12 +69,14 @@ def main():
             for angle in args.angles:
                 for start in args.starts:
                     start = OTHER_START[angle] if start == "other" else start
-                    case = run_case(angle, variant, start, 1.0 / inv, args.t_end, args.contact_line)
-                    key = (angle, variant, start, inv, args.contact_line)
+                    case = run_case(angle, variant, start, 1.0 / inv, args.t_end, args.contact_line,
+                                    not args.free_slip)
+                    key = (angle, variant, start, inv, args.contact_line, not args.free_slip)
                     data["cases"] = [c for c in data["cases"] if (c["angle_young"], c["variant"], c["start"],
-                                     round(1 / c["dx"]), c["contact_line"]) != key] + [case]
+                                     round(1 / c["dx"]), c["contact_line"], c.get("no_slip", True)) != key] + [case]
                     OUT.write_text(json.dumps(data, indent=1))
-                    print(f"1/dx={inv} {args.contact_line}/{variant} θ_Y={angle} start={start}: "
+                    print(f"1/dx={inv} {args.contact_line}/{variant} {'free' if args.free_slip else 'no'}-slip "
+                          f"θ_Y={angle} start={start}: "
                           f"θ = {case['angle']:.2f} ± {case['angle_std']:.2f}  KE={case['ke_drop_late']:.2e}  "
                           f"({case['wall_time_s']:.0f} s){'  FAILED' if case['failed'] else ''}", flush=True)
 

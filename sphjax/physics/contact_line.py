@@ -54,7 +54,9 @@ def stress_coefficients(channel_gradients, particles: Particles, image, params: 
     Fluid particle of phase k:  Σ_l σ^{kl} S(∇C^{l}_ff) + σ^{kw} S(∇C^{w}),
     where ∇C_ff^l counts real phase-l fluid plus (image method) walls of image phase l.
     Wall particle, variant "A" (and "E", which adds the extrapolated fluid–fluid stress in
-    `forces`): Σ_l σ^{wl} S(∇C^l_real); "B": A + Σ_l σ^{img,l} S(∇C^l_ff); "0": no stress.
+    `forces`): Σ_l σ^{wl} S(∇C^l_real); "B": A + Σ_l σ^{img,l} S(∇C^l_ff); "0": no stress;
+    "M": no fluid–wall stress on walls (the mirrored fluid–fluid stress is added in `forces`)
+    and twice the one-sided fluid–wall stress on fluid particles.
     Returns ``(gradients[N, T', d], coefficients[N, T'])``; the first P columns are the
     fluid–fluid part.
     """
@@ -70,9 +72,15 @@ def stress_coefficients(channel_gradients, particles: Particles, image, params: 
         return jnp.concatenate([ff, wall_grad], 1), jnp.where(fluid, row, 0.0)
     coeff_ff = jnp.where(fluid, row[:, :P], 0.0)
     coeff_real = jnp.where(fluid, 0.0, row[:, :P])
+    coeff_wall = jnp.where(fluid, row[:, P:], 0.0)
+    if model.wall_stress == "M":
+        # The wall is rigid: a stress carried by wall particles acts on the wall, not on the
+        # fluid. So the whole fluid–wall stress sits on the fluid side, whose colour gradient
+        # holds half of the smoothed surface delta (the two sides of a planar interface are
+        # mirror images): σ^{kw} S(2 ∇C^{kw}) = 2 σ^{kw} S(∇C^{kw}).
+        coeff_real, coeff_wall = jnp.zeros_like(coeff_real), 2.0 * coeff_wall
     if model.wall_stress == "B":
         image_row = jnp.where((image >= 0)[:, None], params.sigma[jnp.clip(image, 0, P - 1), :P], 0.0)
         coeff_ff = coeff_ff + jnp.where(fluid, 0.0, image_row)
-    coeff_wall = jnp.where(fluid, row[:, P:], 0.0)
     return (jnp.concatenate([ff, real, wall_grad], 1),
             jnp.concatenate([coeff_ff, coeff_real, coeff_wall], 1))

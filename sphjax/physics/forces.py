@@ -73,6 +73,8 @@ def acceleration(position, velocity, nbrs, particles: Particles, params: Params,
         stress = stress + fluid_fluid + surface.surface_stress(g[:, P:], c[:, P:], eps)
         if model.walls and model.wall_stress == "E":
             stress = stress + walls.wall_stress(pairs, fluid_fluid, particles)
+        elif model.walls and model.wall_stress == "M":
+            stress = stress + walls.mirrored_wall_stress(pairs, fluid_fluid, particles)
 
     force = stress_divergence(pairs, stress, volume)
     eta = params.eta[jnp.clip(particles.phase, 0, model.n_phases - 1)]

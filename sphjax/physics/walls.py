@@ -60,3 +60,31 @@ def wall_stress(pairs: Pairs, stress, particles: Particles):
     (variants 0, A) or with the stress of a perpendicular image interface (B) halves.
     """
     return jnp.where(particles.is_wall[:, None, None], fluid_average(pairs, stress, particles), 0.0)
+
+
+def wall_normal(pairs: Pairs, particles: Particles):
+    """Unit normal of each wall particle pointing into the fluid: n_w ∝ Σ_f ∇_w W_wf (the
+    gradient points from w towards its fluid neighbours); zero without fluid in reach."""
+    w_fluid = ~pairs.gather(particles.is_wall)
+    g = pairs.sum(jnp.where(w_fluid[..., None], pairs.grad_w(), 0.0))
+    norm2 = jnp.sum(g**2, axis=-1, keepdims=True)
+    present = norm2 > 0
+    n = g / jnp.sqrt(jnp.where(present, norm2, 1.0))
+    return jnp.where(present & particles.is_wall[:, None], n, 0.0)
+
+
+def mirrored_wall_stress(pairs: Pairs, stress, particles: Particles):
+    """Symmetry condition for a stress at the wall (wall-stress variant "M"):
+
+        Π_w = R Π̃_w R,   R = I − 2 n_w n_w,   Π̃_w = Σ_f Π_f W_wf / Σ_f W_wf
+
+    the fluid stress extrapolated into the wall and reflected in its surface. The normal
+    traction (Π_nn) is continuous across the wall, the shear traction (Π_nt) is odd, so the pair
+    sum passes the fluid no tangential force from the fluid–fluid stress at the wall: the
+    interface tension acts on the contact line only through the fluid, as Young's balance needs.
+    """
+    n = wall_normal(pairs, particles)
+    d = n.shape[-1]
+    reflect = jnp.eye(d, dtype=n.dtype) - 2.0 * n[:, :, None] * n[:, None, :]
+    extrapolated = wall_stress(pairs, stress, particles)
+    return jnp.einsum("nab,nbc,ncd->nad", reflect, extrapolated, reflect)

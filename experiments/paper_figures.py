@@ -1,0 +1,153 @@
+"""Reproduce the figures of Adami, Hu & Adams, "Contact line hydrodynamics with SPH".
+
+    python experiments/paper_figures.py fig345 [--dx 20] [--t-end 10]   # 90°: original vs image, KE
+    python experiments/paper_figures.py fig6   [--dx 20] [--t-end 8]    # wetting 60° / non-wetting 120°
+    python experiments/paper_figures.py fig7   [--dx 10] [--eo 0.001 0.1 1 5 20]   # e/e0 against Eo
+
+Each writes PNGs and a JSON of the numbers into experiments/results/ (paper_fig*.png/json).
+Options choose the resolution (1/dx) and the wall-stress variant; the defaults are the ones
+the committed results were made with (see experiments/README.md).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import pathlib
+import platform
+import time
+
+import numpy as np
+from matplotlib.figure import Figure
+
+import sphjax
+from sphjax import io, observables, plotting, theory
+
+RESULTS = pathlib.Path(__file__).parent / "results"
+
+
+def _machine() -> dict:
+    return {"machine": platform.platform(), "processor": platform.processor(), "versions": io.versions()}
+
+
+def _save(fig, name):
+    RESULTS.mkdir(exist_ok=True)
+    fig.savefig(RESULTS / name, dpi=110, bbox_inches="tight")
+
+
+def _run(scene, t_end, n_records=60):
+    started = time.time()
+    result = sphjax.simulate(scene, t_end, n_records=n_records, progress=False)
+    return result, time.time() - started
+
+
+def fig345(args):
+    """Fig. 3/4 snapshots (original vs image method) and Fig. 5 drop kinetic energy, with the
+    free drop of the same area as the symmetric reference (a full circle of twice the area in a
+    periodic box: its half is the paper's drop with a symmetry plane)."""
+    dx = 1.0 / args.dx
+    out, runs = {"dx": dx, "variant": args.variant, **_machine()}, {}
+    for method in ("none", "image"):
+        scene = sphjax.scenes.sessile_drop(dx=dx, contact_line=method, wall_stress=args.variant)
+        runs[method], wall = _run(scene, args.t_end)
+        out[method] = {"wall_time_s": wall, "n_particles": scene.particles.n}
+    area = runs["image"].scene.info["area"]
+    free = sphjax.scenes.periodic_drop(radius=math.sqrt(2 * area / math.pi), box=2.0, dx=dx)
+    runs["free"], wall = _run(free, args.t_end)
+    out["free"] = {"wall_time_s": wall, "n_particles": free.particles.n}
+
+    fig = Figure(figsize=(12, 4.2))
+    for ax, method, title in zip(fig.subplots(1, 2), ("none", "image"), ("original method (Fig. 3)", "image phase (Fig. 4)")):
+        r = runs[method]
+        plotting.plot_particles(r.state, r.scene, ax=ax)
+        ax.set_xlim(0.7, 2.3), ax.set_ylim(-0.12, 0.8)
+        ax.set_title(f"{title}, t = {float(r.state.time):.1f}")
+    _save(fig, "paper_fig3_4_snapshots.png")
+
+    fig = Figure(figsize=(6, 4))
+    ax = fig.subplots()
+    for key, label in (("none", "original method"), ("image", "image phase"), ("free", "free drop (symmetric reference)")):
+        h = runs[key].history
+        ke = h["kinetic_energy"][:, 0] * (0.5 if key == "free" else 1.0)  # half of the full circle
+        ax.semilogy(h["t"][1:], ke[1:], label=label)
+        late = h["t"] >= 0.8 * h["t"][-1]
+        out[key]["ke_drop_late"] = float(np.mean(ke[late]))
+        out[key]["t"], out[key]["ke_drop"] = h["t"].tolist(), ke.tolist()
+    out["ke_ratio_original_over_image"] = out["none"]["ke_drop_late"] / out["image"]["ke_drop_late"]
+    ax.set_xlabel("t"), ax.set_ylabel("kinetic energy of the drop"), ax.legend()
+    ax.set_title(f"Fig. 5: θ = 90°, Δx = 1/{args.dx}; late KE ratio {out['ke_ratio_original_over_image']:.0f}×")
+    _save(fig, "paper_fig5_kinetic_energy.png")
+    (RESULTS / "paper_fig345.json").write_text(json.dumps(out, indent=1))
+    print(f"late drop KE: original {out['none']['ke_drop_late']:.3e}, image {out['image']['ke_drop_late']:.3e}, "
+          f"free {out['free']['ke_drop_late']:.3e}; ratio {out['ke_ratio_original_over_image']:.0f}")
+
+
+def fig6(args):
+    """Fig. 6: wetting (σ¹ʷ = 0.5, σ²ʷ = 1 → 60°) and non-wetting (1, 0.5 → 120°) drops."""
+    dx = 1.0 / args.dx
+    out = {"dx": dx, "variant": args.variant, **_machine(), "cases": []}
+    fig = Figure(figsize=(12, 4.2))
+    for ax, (s1w, s2w) in zip(fig.subplots(1, 2), ((0.5, 1.0), (1.0, 0.5))):
+        scene = sphjax.scenes.sessile_drop(dx=dx, sigma_1w=s1w, sigma_2w=s2w, wall_stress=args.variant)
+        r, wall = _run(scene, args.t_end)
+        late = r.history["t"] >= 0.75 * r.history["t"][-1]
+        young = scene.info["young_angle"]
+        case = {"sigma_1w": s1w, "sigma_2w": s2w, "young": young, "wall_time_s": wall,
+                "angle_fit": float(np.mean(r.history["contact_angle"][late])),
+                "angle_simple": float(observables.contact_angle_simple(r.state, scene)),
+                "height": float(np.mean(r.history["drop_height"][late])),
+                "base": float(np.mean(r.history["base_width"][late])), "theory": scene.info["theory"]}
+        out["cases"].append(case)
+        plotting.plot_particles(r.state, scene, ax=ax)
+        ax.set_xlim(0.4, 2.6), ax.set_ylim(-0.12, 0.9)
+        ax.set_title(f"σ¹ʷ={s1w}, σ²ʷ={s2w}: θ = {case['angle_fit']:.1f}° (Young {young:.0f}°)")
+        print(f"σ1w={s1w} σ2w={s2w}: fit {case['angle_fit']:.2f}°, simple {case['angle_simple']:.2f}°, Young {young:.1f}°")
+    _save(fig, "paper_fig6_wetting.png")
+    (RESULTS / "paper_fig6.json").write_text(json.dumps(out, indent=1))
+
+
+def fig7(args):
+    """Fig. 7: e/e0 against Eo with the asymptotes (paper eqs. 10, 11) and the exact 2-D solution."""
+    dx = 1.0 / args.dx
+    out = {"dx": dx, "variant": args.variant, **_machine(), "cases": []}
+    for eo in args.eo:
+        scene = sphjax.scenes.spreading_drop(eotvos=eo, dx=dx, wall_stress=args.variant)
+        r, wall = _run(scene, args.t_end or scene.info["t_end"], n_records=40)
+        late = r.history["t"] >= 0.75 * r.history["t"][-1]
+        e0 = theory.cap_height_small_eotvos(1.0, 90.0)
+        case = {"eotvos": eo, "e_over_e0": float(np.mean(r.history["drop_height"][late])) / e0,
+                "angle": float(np.mean(r.history["contact_angle"][late])),
+                "exact": theory.sessile_drop_height_ratio(eo, 90.0), "wall_time_s": wall,
+                "n_particles": scene.particles.n, "steps": r.stats["steps"]}
+        out["cases"].append(case)
+        print(f"Eo={eo}: e/e0 = {case['e_over_e0']:.4f} (exact {case['exact']:.4f}), θ = {case['angle']:.1f}°, {wall:.0f} s",
+              flush=True)
+        (RESULTS / "paper_fig7.json").write_text(json.dumps(out, indent=1))
+    eo_line = np.logspace(-3, np.log10(20), 60)
+    fig = Figure(figsize=(6, 4))
+    ax = fig.subplots()
+    ax.semilogx(eo_line, [theory.sessile_drop_height_ratio(e, 90.0) for e in eo_line], "k-", label="exact 2-D")
+    ax.semilogx(eo_line, np.ones_like(eo_line), "k--", lw=0.8, label="eq. 10 (Eo ≪ 1)")
+    ax.semilogx(eo_line, [theory.puddle_height(1.0, 1.0, e, 90.0) / theory.cap_height_small_eotvos(1.0, 90.0)
+                          for e in eo_line], "k:", label="eq. 11 (Eo ≫ 1)")
+    ax.semilogx([c["eotvos"] for c in out["cases"]], [c["e_over_e0"] for c in out["cases"]], "o", label="sphjax")
+    ax.set_ylim(0, 1.2), ax.set_xlabel("Eo = Δρ g R₀²/σ"), ax.set_ylabel("e / e₀"), ax.legend()
+    ax.set_title(f"Fig. 7: spreading under gravity, Δx = 1/{args.dx}")
+    _save(fig, "paper_fig7_spreading.png")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("figure", choices=["fig345", "fig6", "fig7"])
+    ap.add_argument("--dx", type=int, default=20, help="1/dx")
+    ap.add_argument("--t-end", type=float, default=None)
+    ap.add_argument("--variant", default="B", help="wall-stress variant")
+    ap.add_argument("--eo", type=float, nargs="+", default=[0.001, 0.1, 1.0, 5.0, 20.0])
+    args = ap.parse_args()
+    if args.t_end is None and args.figure != "fig7":
+        args.t_end = 10.0 if args.figure == "fig345" else 8.0
+    {"fig345": fig345, "fig6": fig6, "fig7": fig7}[args.figure](args)
+
+
+if __name__ == "__main__":
+    main()
