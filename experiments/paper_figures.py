@@ -110,6 +110,8 @@ def fig7(args):
     """Fig. 7: e/e0 against Eo with the asymptotes (paper eqs. 10, 11) and the exact 2-D solution."""
     dx = 1.0 / args.dx
     out = {"dx": dx, "variant": args.variant, **_machine(), "cases": []}
+    if args.replot:
+        return plot_fig7(json.loads((RESULTS / "paper_fig7.json").read_text()))
     for eo in args.eo:
         scene = sphjax.scenes.spreading_drop(eotvos=eo, dx=dx, wall_stress=args.variant)
         r, wall = _run(scene, args.t_end or scene.info["t_end"], n_records=40)
@@ -123,6 +125,11 @@ def fig7(args):
         print(f"Eo={eo}: e/e0 = {case['e_over_e0']:.4f} (exact {case['exact']:.4f}), θ = {case['angle']:.1f}°, {wall:.0f} s",
               flush=True)
         (RESULTS / "paper_fig7.json").write_text(json.dumps(out, indent=1))
+    plot_fig7(out)
+
+
+def plot_fig7(out):
+    """Draw Fig. 7 from the numbers in ``out`` (the content of paper_fig7.json)."""
     eo_line = np.logspace(-3, np.log10(20), 60)
     fig = Figure(figsize=(6, 4))
     ax = fig.subplots()
@@ -132,7 +139,7 @@ def fig7(args):
                           for e in eo_line], "k:", label="eq. 11 (Eo ≫ 1)")
     ax.semilogx([c["eotvos"] for c in out["cases"]], [c["e_over_e0"] for c in out["cases"]], "o", label="sphjax")
     ax.set_ylim(0, 1.2), ax.set_xlabel("Eo = Δρ g R₀²/σ"), ax.set_ylabel("e / e₀"), ax.legend()
-    ax.set_title(f"Fig. 7: spreading under gravity, Δx = 1/{args.dx}")
+    ax.set_title(f"Fig. 7: spreading under gravity, Δx = {out['dx']:.3g}")
     _save(fig, "paper_fig7_spreading.png")
 
 
@@ -143,6 +150,7 @@ def main():
     ap.add_argument("--t-end", type=float, default=None)
     ap.add_argument("--variant", default="B", help="wall-stress variant")
     ap.add_argument("--eo", type=float, nargs="+", default=[0.001, 0.1, 1.0, 5.0, 20.0])
+    ap.add_argument("--replot", action="store_true", help="fig7: redraw from the saved JSON")
     args = ap.parse_args()
     if args.t_end is None and args.figure != "fig7":
         args.t_end = 10.0 if args.figure == "fig345" else 8.0

@@ -72,6 +72,7 @@ def main():
                     case = run_case(angle, variant, start, 1.0 / inv, args.t_end, args.contact_line,
                                     not args.free_slip)
                     key = (angle, variant, start, inv, args.contact_line, not args.free_slip)
+                    data = json.loads(OUT.read_text()) if OUT.exists() else data  # other runs may have written
                     data["cases"] = [c for c in data["cases"] if (c["angle_young"], c["variant"], c["start"],
                                      round(1 / c["dx"]), c["contact_line"], c.get("no_slip", True)) != key] + [case]
                     OUT.write_text(json.dumps(data, indent=1))

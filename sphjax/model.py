@@ -22,7 +22,7 @@ import jax.numpy as jnp
 import numpy as np
 
 CONTACT_LINE_TREATMENTS = ("none", "image")
-WALL_STRESS_VARIANTS = ("0", "A", "B", "E", "M")
+WALL_STRESS_VARIANTS = ("0", "A", "B", "S")
 DTYPES = ("float32", "float64")
 
 
@@ -156,10 +156,10 @@ class Model:
     gravity        a body-force term exists.
     surface_tension  the CSS surface stress exists.
     contact_line   "none" (Hu & Adams 2006) or "image" (Adami, Hu & Adams image phase).
-    wall_stress    "0", "A", "B", "E" or "M": which surface stress wall particles carry
-                   (METHOD.md §7.2; "E" = A plus the fluid–fluid stress extrapolated from the
-                   fluid, `walls.wall_stress`; "M" = A plus that stress mirrored in the wall,
-                   `walls.mirrored_wall_stress`).
+    wall_stress    "0", "A", "B" or "S": which surface stress wall particles carry
+                   (METHOD.md §7.2; "S" = the fluid's surface stress mirrored in the wall,
+                   `walls.mirrored_wall_stress`, with the whole fluid–wall stress on the fluid
+                   side). "B" is the default: the evidence is in experiments/README.md.
     no_slip        no-slip (True) or free-slip (False) walls.
     dtype          "float32" or "float64".
     skin           neighbour-list skin (dr_threshold) in units of dx.

@@ -53,9 +53,8 @@ def stress_coefficients(channel_gradients, particles: Particles, image, params: 
 
     Fluid particle of phase k:  Σ_l σ^{kl} S(∇C^{l}_ff) + σ^{kw} S(∇C^{w}),
     where ∇C_ff^l counts real phase-l fluid plus (image method) walls of image phase l.
-    Wall particle, variant "A" (and "E", which adds the extrapolated fluid–fluid stress in
-    `forces`): Σ_l σ^{wl} S(∇C^l_real); "B": A + Σ_l σ^{img,l} S(∇C^l_ff); "0": no stress;
-    "M": no fluid–wall stress on walls (the mirrored fluid–fluid stress is added in `forces`)
+    Wall particle, variant "A": Σ_l σ^{wl} S(∇C^l_real); "B": A + Σ_l σ^{img,l} S(∇C^l_ff);
+    "0": no stress; "S": no stress of its own (the mirrored fluid stress is added in `forces`)
     and twice the one-sided fluid–wall stress on fluid particles.
     Returns ``(gradients[N, T', d], coefficients[N, T'])``; the first P columns are the
     fluid–fluid part.
@@ -73,7 +72,7 @@ def stress_coefficients(channel_gradients, particles: Particles, image, params: 
     coeff_ff = jnp.where(fluid, row[:, :P], 0.0)
     coeff_real = jnp.where(fluid, 0.0, row[:, :P])
     coeff_wall = jnp.where(fluid, row[:, P:], 0.0)
-    if model.wall_stress == "M":
+    if model.wall_stress == "S":
         # The wall is rigid: a stress carried by wall particles acts on the wall, not on the
         # fluid. So the whole fluid–wall stress sits on the fluid side, whose colour gradient
         # holds half of the smoothed surface delta (the two sides of a planar interface are

@@ -70,11 +70,10 @@ def acceleration(position, velocity, nbrs, particles: Particles, params: Params,
         g, c = contact_line.stress_coefficients(grads, particles, image, params, model)
         eps, P = 1e-8 / model.h, model.n_phases
         fluid_fluid = surface.surface_stress(g[:, :P], c[:, :P], eps)
-        stress = stress + fluid_fluid + surface.surface_stress(g[:, P:], c[:, P:], eps)
-        if model.walls and model.wall_stress == "E":
-            stress = stress + walls.wall_stress(pairs, fluid_fluid, particles)
-        elif model.walls and model.wall_stress == "M":
-            stress = stress + walls.mirrored_wall_stress(pairs, fluid_fluid, particles)
+        fluid_wall = surface.surface_stress(g[:, P:], c[:, P:], eps)
+        stress = stress + fluid_fluid + fluid_wall
+        if model.walls and model.wall_stress == "S":
+            stress = stress + walls.mirrored_wall_stress(pairs, fluid_fluid + fluid_wall, particles)
 
     force = stress_divergence(pairs, stress, volume)
     eta = params.eta[jnp.clip(particles.phase, 0, model.n_phases - 1)]

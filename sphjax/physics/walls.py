@@ -52,13 +52,7 @@ def wall_velocity(pairs: Pairs, velocity, particles: Particles):
 
 
 def wall_stress(pairs: Pairs, stress, particles: Particles):
-    """Fluid stress extrapolated into the wall like the pressure: Π_w = Σ_f Π_f W_wf / Σ_f W_wf.
-
-    Used for the fluid–fluid surface stress (wall-stress variant "E"): with Π continuous across
-    the wall surface, the pair sum hands the fluid the full tangential traction Π_xy of the
-    fluid–fluid interface where it meets the wall (σ¹² cos θ), which a wall without that stress
-    (variants 0, A) or with the stress of a perpendicular image interface (B) halves.
-    """
+    """Fluid stress extrapolated into the wall like the pressure: Π_w = Σ_f Π_f W_wf / Σ_f W_wf."""
     return jnp.where(particles.is_wall[:, None, None], fluid_average(pairs, stress, particles), 0.0)
 
 
@@ -74,14 +68,15 @@ def wall_normal(pairs: Pairs, particles: Particles):
 
 
 def mirrored_wall_stress(pairs: Pairs, stress, particles: Particles):
-    """Symmetry condition for a stress at the wall (wall-stress variant "M"):
+    """Symmetry condition for a stress at the wall (wall-stress variant "S"):
 
         Π_w = R Π̃_w R,   R = I − 2 n_w n_w,   Π̃_w = Σ_f Π_f W_wf / Σ_f W_wf
 
     the fluid stress extrapolated into the wall and reflected in its surface. The normal
     traction (Π_nn) is continuous across the wall, the shear traction (Π_nt) is odd, so the pair
-    sum passes the fluid no tangential force from the fluid–fluid stress at the wall: the
-    interface tension acts on the contact line only through the fluid, as Young's balance needs.
+    sum passes the fluid no tangential force from the fluid–fluid stress at the wall (a plain
+    extrapolation, without the reflection, cancels the interface's pull on the contact line:
+    120° drops then go to 139–163°).
     """
     n = wall_normal(pairs, particles)
     d = n.shape[-1]
