@@ -123,7 +123,74 @@ def square_drop_summary(result) -> list[str]:
     return laplace_summary(result) + [f"spurious Ca    max|u| η/σ = {ca:.3g}"]
 
 
-SUMMARIES: dict[str, Callable] = {"periodic-drop": laplace_summary, "square-drop": square_drop_summary}
+def _late_mean(history: dict, key: str):
+    """Mean of ``history[key]`` over the last quarter of the run (records with t >= ¾ t_last),
+    or None if the key is not recorded."""
+    if not history or key not in history:
+        return None
+    t = np.asarray(history["t"], dtype=float)
+    late = t >= t[0] + 0.75 * (t[-1] - t[0])
+    return float(np.mean(np.asarray(history[key], dtype=float)[late]))
+
+
+def _final(result, key: str, fn):
+    """The last recorded ``key`` or, if it was not recorded, ``fn(state, scene)`` of the final state."""
+    if result.history and key in result.history:
+        return float(np.asarray(result.history[key])[-1])
+    return float(fn(result.state, result.scene))
+
+
+def drop_on_wall_summary(result) -> list[str]:
+    """Sessile and spreading drops: the contact angle (mean over the last quarter of the
+    history, `sphjax.observables.contact_angle`) against Young's law, the final height and base
+    against ``info["theory"]`` (circular cap; exact 2-D Young–Laplace drop for Eo > 0), and the
+    final kinetic energy of the drop."""
+    from . import observables
+    scene, history = result.scene, result.history
+    info = scene.info
+    young = float(info["young_angle"])
+    angle = _late_mean(history, "contact_angle")
+    if angle is None:
+        angle, where = float(observables.contact_angle(result.state, scene)), "final state"
+    else:
+        t = np.asarray(history["t"], dtype=float)
+        where = f"mean over t = {t[0] + 0.75 * (t[-1] - t[0]):.3g}–{t[-1]:.3g}"
+    lines = [f"contact angle  measured {angle:.2f}°   Young's law {young:.2f}°   "
+             f"(error {angle - young:+.2f}°, {where})"]
+    theory = info.get("theory", {})
+    height = _final(result, "drop_height", observables.drop_height)
+    base = _final(result, "base_width", observables.base_width)
+    eotvos = float(info.get("eotvos", 0.0))
+    label = f"exact 2-D drop (Eo = {eotvos:.3g})" if eotvos > 0 else "circular cap"
+    if "height" in theory:
+        lines.append(f"drop height    measured {height:.4g}   {label} {theory['height']:.4g}   "
+                     f"(error {100 * (height / theory['height'] - 1):+.2f} %)")
+    if "half_width" in theory:
+        expected = 2.0 * float(theory["half_width"])
+        lines.append(f"base width     measured {base:.4g}   {label} {expected:.4g}   "
+                     f"(error {100 * (base / expected - 1):+.2f} %)")
+    if history and "kinetic_energy" in history:
+        lines.append(f"drop KE        {float(np.atleast_1d(history['kinetic_energy'][-1])[0]):.4g} (final)")
+    return lines
+
+
+def hydrostatic_summary(result) -> list[str]:
+    """Hydrostatic column: least-squares slope dp/dy of the fluid pressures against −ρ g."""
+    scene = result.scene
+    fluid = ~np.asarray(scene.particles.is_wall)
+    y = np.asarray(result.state.position, dtype=float)[fluid, 1]
+    p = np.asarray(result.state.pressure, dtype=float)[fluid]
+    slope, intercept = np.polyfit(y, p, 1)
+    expected = float(scene.info["theory"]["pressure_slope"])
+    rms = float(np.sqrt(np.mean((p - (slope * y + intercept)) ** 2)))
+    error = f"error {100 * (slope / expected - 1):+.2f} %" if expected else f"expected 0, got {slope:.3g}"
+    return [f"pressure slope fitted dp/dy {slope:.5g}   theory −ρg = {expected:.5g}   ({error}; "
+            f"rms deviation from the line {rms:.3g})"]
+
+
+SUMMARIES: dict[str, Callable] = {"periodic-drop": laplace_summary, "square-drop": square_drop_summary,
+                                  "sessile-drop": drop_on_wall_summary, "spreading-drop": drop_on_wall_summary,
+                                  "hydrostatic-column": hydrostatic_summary}
 
 
 def summary_lines(result) -> list[str]:

@@ -170,7 +170,8 @@ def sessile_drop(**kwargs):
       dtype="float64", dt=None (from the criteria), dt_factor=1.0, chi=None, chi_factor=2.0,
       sound_speed=None, delta=0.01 (admissible density variation for the sound speed).
 
-    ``info``: "wall_y" (0.0), "area" (n_drop dx²), "n_drop", "young_angle" (degrees),
+    ``info``: "wall_y" (0.0), "lid_y" (box_height, the top wall's surface; `sphjax.failures` flags
+    fluid particles beyond either surface), "area" (n_drop dx²), "n_drop", "young_angle" (degrees),
     "theory" (`theory.circular_cap(area, young_angle)`), "centre_x" (initial drop centre,
     box_width/2 up to dx/2 when the column counts' parities differ), "t_end" (5.0, the paper's
     snapshot time; equilibrium takes longer), "wall_rows", "start", and "observables"
@@ -207,7 +208,8 @@ def sessile_drop(**kwargs):
         raise ValueError(f"sessile_drop: the equilibrium cap ({cap['max_width']:.4g} wide, {cap['height']:.4g} high "
                          f"at θ = {young:.4g}°) does not fit box_width={box_width}, box_height={box_height} "
                          f"with a kernel cutoff to spare")
-    info = {"wall_y": 0.0, "area": area, "n_drop": n_drop, "young_angle": young, "theory": cap,
+    info = {"wall_y": 0.0, "lid_y": _cells("box_height", box_height, dx) * dx, "area": area, "n_drop": n_drop,
+            "young_angle": young, "theory": cap,
             "centre_x": centre_x, "t_end": 5.0, "wall_rows": rows, "start": start,
             "observables": _shape_observables()}
     return _assemble_drop("sessile_drop", kwargs, kw, fluid, walls, domain, in_drop, gravity=(0.0, 0.0),
@@ -234,7 +236,7 @@ def spreading_drop(**kwargs):
       sound_speed=None, delta=0.01 — as in `sessile_drop`.
 
     The hydrostatic criteria (sound speed, χ) use the height box_height.
-    ``info``: "wall_y" (0.0), "area" (n_drop dx²), "n_drop", "radius", "radius_discrete"
+    ``info``: "wall_y" (0.0), "lid_y" (box_height), "area" (n_drop dx²), "n_drop", "radius", "radius_discrete"
     (√(2 area/π)), "eotvos", "g", "young_angle", "centre_x", "t_end" (10.0, a guess — check
     that the height has settled), "wall_rows", "observables", and "theory":
     `theory.sessile_drop_2d(eotvos, young, R0)` (keys height, half_width, apex_curvature, area)
@@ -273,7 +275,8 @@ def spreading_drop(**kwargs):
         cap = theory.circular_cap(math.pi * radius**2 / 2, young)
         ref = {"height": cap["height"], "half_width": cap["half_width"], "apex_curvature": 1.0 / cap["R"],
                "area": math.pi * radius**2 / 2}
-    info = {"wall_y": 0.0, "area": area, "n_drop": n_drop, "radius": radius,
+    info = {"wall_y": 0.0, "lid_y": _cells("box_height", box_height, dx) * dx, "area": area, "n_drop": n_drop,
+            "radius": radius,
             "radius_discrete": math.sqrt(2 * area / math.pi), "eotvos": eotvos, "g": g,
             "young_angle": young, "theory": ref, "e0": theory.cap_height_small_eotvos(radius, young),
             "centre_x": centre_x, "t_end": 10.0, "wall_rows": rows, "observables": _shape_observables()}
@@ -338,7 +341,7 @@ def hydrostatic_column(**kwargs):
     ρgH/p0; the exact values of the initial profile are in ``info["theory"]``). Check the slope
     dp/dy = −ρ g and the linearity of the profile, not an absolute p(top).
 
-    ``info``: "wall_y" (0.0), "depth", "g", "wall_rows", "theory" with "pressure_slope" (−ρ0 g),
+    ``info``: "wall_y" (0.0), "lid_y" (depth), "depth", "g", "wall_rows", "theory" with "pressure_slope" (−ρ0 g),
     "p_top", "p_bottom", "rho_top", "rho_bottom" (exact Tait–hydrostatic values of the balance the
     start uses), "t_end" (1.0).
     """
@@ -374,7 +377,8 @@ def hydrostatic_column(**kwargs):
     def tait(r):
         return p0 * ((r / rho0) ** gamma - 1.0) + chi
 
-    info = {"wall_y": 0.0, "depth": depth, "g": g, "wall_rows": rows, "start": kw["start"], "t_end": 1.0,
+    info = {"wall_y": 0.0, "lid_y": _cells("depth", depth, dx) * dx, "depth": depth, "g": g, "wall_rows": rows,
+            "start": kw["start"], "t_end": 1.0,
             "theory": {"pressure_slope": -rho0 * g, "p_top": tait(rho_t), "p_bottom": tait(rho_b),
                        "rho_top": rho_t, "rho_bottom": rho_b}}
     scene.info.update(info)

@@ -1,0 +1,169 @@
+"""Failure modes found by the stability map (experiments/stability_map.py), as tests: the run is
+detected as failed, with the right cause; and the wall scenes' lid check and CLI summaries.
+
+Already pinned in tests/test_failures.py and not repeated here: dt = 20 × dt_stable on the
+periodic drop fails at step 2 with cause "density" (the map: 16 × fails the same way, 8 × does
+not); the kinetic-energy blow-up; NaN; wall penetration and leaving the domain in a hand-built
+channel; χ = 0 on the periodic drop does not fail (negative pressure only).
+
+New here, from the map:
+* χ = 0 on the sessile drop with the image method fails with "wall_penetration": the ambient
+  particles beside the two contact lines are pulled onto the bottom wall and cross its surface
+  (by ~0.003 dx; Δx = 1/10: step 216, t = 0.32; the map, Δx = 1/15: t = 0.18, and also for
+  χ = 0.5 and 1 × the interface dip). The scene's χ rule (≈ 3 × the dip here) runs, and so does
+  the original method (contact_line="none") at χ = 0. With a tolerance of dx/4 the χ = 0 run
+  goes on (the particle grazes the surface, it does not plunge) — with negative pressure.
+* The sessile drop's top wall is checked too (``info["lid_y"]``).
+No density-ratio or viscosity-ratio failure was found (heavy drops up to 1000 and η ratios up to
+100 run; the heavy drops are inaccurate in a short run, not unstable), so none is tested.
+"""
+import types
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import sphjax
+from sphjax import cli, failures
+from sphjax.scenes import hydrostatic_column, sessile_drop, spreading_drop
+
+DX = 1 / 10
+T_END = 0.4  # past the χ = 0 failure (t = 0.32); every run here has the same dt and chunking
+N_RECORDS = 4
+
+
+def _sessile(**kw):
+    """The map's sessile drop (120°) at Δx = 1/10, without the shape observables (not needed)."""
+    scene = sessile_drop(dx=DX, box_width=2.0, box_height=1.0, sigma_1w=1.0, sigma_2w=0.5, **kw)
+    return scene.replace(info=dict(scene.info, observables={}))
+
+
+def _fluid_finite(state):
+    for field in ("position", "velocity", "density", "pressure"):
+        assert np.isfinite(np.asarray(getattr(state, field))).all(), field
+
+
+# ----------------------------------------------------------------------------- χ = 0 at the contact line
+
+
+def test_chi_zero_image_method_pulls_ambient_particles_into_the_wall():
+    scene = _sessile(chi=0.0)
+    assert float(scene.params.chi) == 0.0
+    with pytest.raises(sphjax.SimulationError) as exc:
+        sphjax.simulate(scene, T_END, n_records=N_RECORDS)
+    e = exc.value
+    assert e.cause == "wall_penetration"
+    assert "y >= 0" in str(e) and "y <= 1" in str(e)  # bottom wall and lid are both checked
+    # the worst particles are ambient (phase 2) particles of the first row, beside a contact line
+    phase = np.asarray(scene.particles.phase)
+    x0 = np.asarray(scene.state.position)
+    drop_x = x0[phase == 0, 0]
+    for index, value in e.worst[0]["worst"]:
+        assert phase[index] == 1
+        assert float(value.split("=")[1]) < 0  # below the wall surface y = 0 at the failing step
+        assert x0[index, 1] == pytest.approx(DX / 2)
+        assert min(abs(x0[index, 0] - drop_x.min()), abs(x0[index, 0] - drop_x.max())) <= 1.5 * DX
+    # the last good state is kept: finite, before the failure, every fluid particle above the wall
+    good = e.result.state
+    _fluid_finite(good)
+    assert 0.1 < float(good.time) < e.time < T_END
+    fluid = ~np.asarray(scene.particles.is_wall)
+    assert np.asarray(good.position)[fluid, 1].min() >= 0.0
+    assert e.result.history["min_pressure"][-1] < 0  # the layer at the wall is in tension
+
+
+def test_chi_zero_is_a_graze_not_a_plunge():
+    # with a tolerance of dx/4 beyond the wall surface the same run goes on past the failure time
+    scene = _sessile(chi=0.0)
+    result = sphjax.simulate(scene, T_END, n_records=N_RECORDS, limits=failures.Limits(wall_margin=0.25))
+    fluid = ~np.asarray(scene.particles.is_wall)
+    assert np.asarray(result.state.position)[fluid, 1].min() > -0.25 * DX
+    assert result.history["min_pressure"].min() < 0
+
+
+@pytest.mark.parametrize("kw", [dict(), dict(chi=0.0, contact_line="none")], ids=["chi_rule", "chi0_original_method"])
+def test_no_wall_penetration_with_the_chi_rule_or_the_original_method(kw):
+    scene = _sessile(**kw)
+    result = sphjax.simulate(scene, T_END, n_records=N_RECORDS)
+    assert float(result.state.time) >= T_END - 1e-9
+    fluid = ~np.asarray(scene.particles.is_wall)
+    assert np.asarray(result.state.position)[fluid, 1].min() > 0
+    if "chi" not in kw:
+        assert result.history["min_pressure"].min() > 0  # the rule keeps p > 0
+
+
+# ----------------------------------------------------------------------------- the lid
+
+
+@pytest.mark.parametrize("builder, kw, top", [
+    (sessile_drop, dict(dx=DX, box_width=2.0, box_height=1.0), 1.0),
+    (spreading_drop, dict(dx=DX, box_width=4.0, box_height=1.5), 1.5),
+    (hydrostatic_column, dict(), 1.0),
+])
+def test_wall_scenes_name_their_lid(builder, kw, top):
+    scene = builder(**kw)
+    assert scene.info["wall_y"] == 0.0 and scene.info["lid_y"] == pytest.approx(top)
+    b = failures.bounds(scene, failures.Limits(), ke_bound=1.0)
+    assert float(b["wall_lo"]) == 0.0 and float(b["wall_hi"]) == pytest.approx(top)
+    flags, _ = failures.step_flags(scene.state, scene.particles, scene.params, scene.model, b)
+    assert not np.asarray(flags).any()  # the start is inside both walls
+
+
+def test_particle_pushed_through_the_sessile_lid():
+    scene = _sessile()
+    dt = float(scene.params.dt)
+    y = np.where(np.asarray(scene.particles.is_wall), -np.inf, np.asarray(scene.state.position)[:, 1])
+    top = int(np.argmax(y))
+    start = scene.state.replace(velocity=scene.state.velocity.at[top].set(jnp.asarray([0.0, 0.75 * DX / dt])))
+    with pytest.raises(sphjax.SimulationError) as exc:
+        sphjax.simulate(scene, T_END, n_records=N_RECORDS, initial_state=start)
+    e = exc.value
+    assert e.cause == "wall_penetration" and e.step == 1
+    assert e.worst[0]["worst"][0][0] == top
+    assert float(e.result.state.time) == 0.0
+
+
+# ----------------------------------------------------------------------------- CLI summaries of the wall scenes
+
+
+def _fake_result(scene, history):
+    return types.SimpleNamespace(scene=scene, state=scene.state, history=history, stats={})
+
+
+def test_summaries_are_registered():
+    for name in ("sessile-drop", "spreading-drop", "hydrostatic-column"):
+        assert name in cli.SUMMARIES
+
+
+def test_sessile_summary_angle_is_the_late_mean_against_young():
+    scene = sessile_drop(dx=DX, box_width=2.0, box_height=1.0, sigma_1w=1.0, sigma_2w=0.5)
+    cap = scene.info["theory"]
+    history = {"t": np.array([0.0, 1.0, 2.0, 3.0, 4.0]), "contact_angle": np.array([90.0, 100.0, 110.0, 118.0, 123.0]),
+               "drop_height": np.full(5, cap["height"]), "base_width": np.full(5, 1.1 * cap["base"]),
+               "kinetic_energy": np.array([[0.0, 0.0]] * 4 + [[2.5e-4, 1e-4]])}
+    lines = cli.summary_lines(_fake_result(scene, history))
+    text = "\n".join(lines)
+    assert "measured 120.50°" in text and "Young's law 120.00°" in text  # mean over t >= 3: (118 + 123)/2
+    assert "error +0.50°" in text and "mean over t = 3–4" in text
+    assert "drop height" in text and "error +0.00 %" in text
+    assert "base width" in text and "error +10.00 %" in text and "circular cap" in text
+    assert "drop KE        0.00025" in text
+
+
+def test_spreading_summary_compares_with_the_exact_drop():
+    scene = spreading_drop(dx=DX, box_width=4.0, box_height=1.5, eotvos=1.0)
+    ref = scene.info["theory"]
+    history = {"t": np.array([0.0, 1.0]), "contact_angle": np.array([90.0, 91.0]),
+               "drop_height": np.array([1.0, 0.98 * ref["height"]]), "base_width": np.array([2.0, 2 * ref["half_width"]]),
+               "kinetic_energy": np.array([[0.0, 0.0], [1e-3, 0.0]])}
+    text = "\n".join(cli.summary_lines(_fake_result(scene, history)))
+    assert "measured 91.00°" in text and "Young's law 90.00°" in text
+    assert "exact 2-D drop (Eo = 1)" in text and "error -2.00 %" in text and "error +0.00 %" in text
+
+
+def test_hydrostatic_summary_fits_the_pressure_slope():
+    scene = hydrostatic_column()  # starts in the Tait-hydrostatic balance: dp/dy = −ρ g
+    lines = cli.summary_lines(_fake_result(scene, {}))
+    assert len(lines) == 1 and "theory −ρg = -1" in lines[0]
+    slope = float(lines[0].split("dp/dy")[1].split()[0])
+    assert slope == pytest.approx(-1.0, rel=0.01)
