@@ -8,10 +8,13 @@ import jax
 
 jax.config.update("jax_enable_x64", True)  # float64 available; each scene picks its dtype
 
-from . import observables, scenes, theory  # noqa: E402
+from . import failures, io, observables, scenes, theory  # noqa: E402
+from .batch import sweep  # noqa: E402
 from .model import Domain, Model, Params, Particles, Scene, State  # noqa: E402
-from .simulate import Result, SimulationError, simulate  # noqa: E402
+from .sensitivity import calibrate, sensitivity  # noqa: E402
+from .simulate import Result, SimulationError, resume, simulate  # noqa: E402
 
 __version__ = "0.1.0"
 __all__ = ["Domain", "Model", "Params", "Particles", "Scene", "State", "Result", "SimulationError",
-           "simulate", "scenes", "observables", "theory", "__version__"]
+           "simulate", "resume", "sweep", "sensitivity", "calibrate", "scenes", "observables",
+           "theory", "failures", "io", "__version__"]

@@ -11,6 +11,7 @@ import functools
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jax_md import partition
 
 from .kernels import quintic_f, quintic_w
@@ -18,9 +19,13 @@ from .model import Domain, Model
 
 
 def displacement_fn(domain: Domain):
-    """x_a − x_b with the minimum-image convention on periodic axes only."""
-    length = jnp.asarray(domain.length)
-    periodic = jnp.asarray(domain.periodic)
+    """x_a − x_b with the minimum-image convention on periodic axes only.
+
+    The box is held as NumPy constants, not jax arrays: a function made while JAX traces (the
+    first `NeighbourSearch.update` inside a jit) would otherwise keep a tracer and leak it into
+    every later trace that reuses the cached neighbour-list functions."""
+    length = np.asarray(domain.length)
+    periodic = np.asarray(domain.periodic)
 
     def displacement(ra, rb, **unused_kwargs):  # jax-md passes keyword arguments through
         d = ra - rb
@@ -32,8 +37,8 @@ def displacement_fn(domain: Domain):
 
 def shift_fn(domain: Domain):
     """x + dx, wrapped back into [lo, hi) on periodic axes."""
-    lo, length = jnp.asarray(domain.lo), jnp.asarray(domain.length)
-    periodic = jnp.asarray(domain.periodic)
+    lo, length = np.asarray(domain.lo), np.asarray(domain.length)
+    periodic = np.asarray(domain.periodic)
 
     def shift(x, dx):
         y = x + dx
@@ -55,7 +60,7 @@ class NeighbourSearch:
         m = self.model
         return partition.neighbor_list(
             displacement_fn(m.domain),
-            jnp.asarray(m.domain.length),
+            np.asarray(m.domain.length),
             r_cutoff=m.cutoff,
             dr_threshold=m.skin * m.dx,
             capacity_multiplier=self.capacity_multiplier,
