@@ -166,15 +166,15 @@ def plot(data: dict, cost: str = "wall_s"):
     plt.close(fig)
 
 
-def table(data: dict) -> str:
-    rows = ["| problem | 1/Δx | N | dtype | method | steps | wall (s) | CPU (s) | value | error | Pareto |",
+def table(data: dict, cost: str = "wall_s") -> str:
+    rows = ["| problem | 1/Δx | N | dtype | method | steps | wall (s) | CPU (s) | value | error | Pareto front |",
             "|---|---|---|---|---|---|---|---|---|---|---|"]
     fronts = set()
     for prob in ("angle", "laplace"):
         for angle in sorted({c.get("angle_young") or 0 for c in data["cases"] if c["problem"] == prob}):
             cases = [c for c in data["cases"] if c["problem"] == prob and (c.get("angle_young") or 0) == angle
                      and c.get("error") is not None]
-            fronts |= {_key(cases[i]) for i in pareto([(c["wall_s"], c["error"]) for c in cases])}
+            fronts |= {_key(cases[i]) for i in pareto([(c[cost], c["error"]) for c in cases])}
     for c in sorted(data["cases"], key=lambda c: (c["problem"], c.get("angle_young") or 0, c["inv_dx"],
                                                   c["dtype"], c["method"])):
         prob = f"angle {c['angle_young']}°" if c["problem"] == "angle" else "Laplace"
@@ -230,8 +230,14 @@ def main():
                   f"wall {case['wall_s']:7.1f} s  cpu {case['cpu_s']:7.1f} s  {err}  load {case['load_average'][0]:.1f}",
                   flush=True)
     if data["cases"]:
+        loads = [c["load_average"][0] for c in data["cases"] if c.get("load_average")]
+        if loads:
+            data["load_range"] = f"{min(loads):.1f}–{max(loads):.1f}"
+            OUT_JSON.write_text(json.dumps(data, indent=1))
         plot(data, args.cost)
-        OUT_MD.write_text(table(data))
+        OUT_MD.write_text(f"Pareto front (★) by {'wall-clock' if args.cost == 'wall_s' else 'CPU'} time; machine: "
+                          f"{data['machine']['cpu']}, {data['machine']['cores_usable']} cores, load "
+                          f"{data.get('load_range', '?')}.\n\n" + table(data, args.cost))
         print(f"wrote {OUT_JSON}, {OUT_PNG}, {OUT_MD}")
 
 

@@ -56,7 +56,7 @@ def build_scene(kind: str, n_target: int, dtype: str):
 
 
 def steps_for(n: int) -> int:
-    """Steps per timed chunk: about 0.3–1 s of work per chunk, at least 4 steps."""
+    """Steps per timed chunk when --steps 0 is given: about 0.3–1 s of work, at least 4 steps."""
     return int(min(40, max(4, round(4e5 / n))))
 
 
@@ -186,8 +186,9 @@ def main():
     ap.add_argument("--sizes", nargs="+", default=["4k", "16k", "64k", "256k"], help="target particle counts")
     ap.add_argument("--dtypes", nargs="+", default=["float32", "float64"])
     ap.add_argument("--scenes", nargs="+", default=["sessile"], choices=["sessile", "periodic"])
-    ap.add_argument("--repeats", type=int, default=5, help="timed chunks per case (the fastest counts)")
-    ap.add_argument("--steps", type=int, default=None, help="steps per chunk (default: by size)")
+    ap.add_argument("--repeats", type=int, default=3, help="timed chunks per case (the fastest counts)")
+    ap.add_argument("--steps", type=int, default=10, help="steps per timed chunk, the same at every size: XLA:CPU "
+                    "faults in its buffers once per call, so a fixed chunk length keeps that share the same")
     ap.add_argument("--threads", type=int, default=0, choices=[0, 1], help="1: pin each case to one core")
     ap.add_argument("--out", default=str(RESULTS / "bench_step.json"))
     ap.add_argument("--plot", action="store_true", help="only redraw the PNG from the JSON")
@@ -213,8 +214,7 @@ def main():
             for dtype in args.dtypes:
                 cmd = [sys.executable, __file__, "--child", kind, str(parse_size(size)), dtype,
                        "--repeats", str(args.repeats), "--threads", str(args.threads)]
-                if args.steps:
-                    cmd += ["--steps", str(args.steps)]
+                cmd += ["--steps", str(args.steps)]
                 proc = subprocess.run(cmd, capture_output=True, text=True)
                 lines = [l for l in proc.stdout.splitlines() if l.startswith("RESULT ")]
                 if proc.returncode != 0 or not lines:

@@ -158,7 +158,7 @@ def main():
     ap.add_argument("--install", action="store_true", help="create the PySPH venv first (pip install pysph)")
     ap.add_argument("--venv", default=str(DEFAULT_VENV))
     ap.add_argument("--inv-dx", type=int, default=120, help="1/Δx (box 1: 120 -> 14 400 particles)")
-    ap.add_argument("--steps", type=int, default=40, help="steps of each timed run (PySPH and each of our chunks)")
+    ap.add_argument("--steps", type=int, default=20, help="steps of each timed run (PySPH and each of our chunks)")
     ap.add_argument("--repeats", type=int, default=3, help="our timed chunks (best counts)")
     ap.add_argument("--dtypes", nargs="+", default=["float64", "float32"])
     ap.add_argument("--skip-pysph", action="store_true")
