@@ -192,7 +192,9 @@ def _extra_observables(scene: Scene, observables: dict | None) -> dict:
 def _check_dt(scene: Scene, allow_unstable_dt: bool | None):
     allow = scene.info.get("allow_unstable_dt", False) if allow_unstable_dt is None else allow_unstable_dt
     dt, stable = float(scene.params.dt), scene.info.get("dt_stable")
-    if stable is not None and dt > float(stable) * (1.0 + 1e-9) and not allow:
+    if stable is not None:  # compare at the precision dt is stored in (a float32 dt rounds up)
+        stable = float(np.asarray(stable, dtype=scene.params.dt.dtype))
+    if stable is not None and dt > stable * (1.0 + 1e-9) and not allow:
         raise ValueError(f"params.dt = {dt:.4g} exceeds the stable time step info['dt_stable'] = {float(stable):.4g} "
                          f"(allowed: dt <= {float(stable):.4g}); build the scene with allow_unstable_dt=True or pass "
                          f"simulate(..., allow_unstable_dt=True) to run with it anyway")
