@@ -14,10 +14,7 @@
    step). Each is cheaper than the full step by about what its terms cost; the compiled
    programs are smaller (HLO instruction counts are in the JSON: an absent term is absent, not
    multiplied by zero).
-3. Proposals. Einsum-free formulations of `forces.stress_divergence` and
-   `surface.colour_gradient` (row reductions over the neighbour axis instead of XLA CPU batched
-   dot_generals), checked equal to round-off and timed against the current ones, alone and
-   inside the full step (patched in this process only; the library is not changed).
+3. Locality. The same particles in lattice (cell) order and randomly permuted.
 
     python experiments/bench_terms.py                     # ~16k particles
     python experiments/bench_terms.py --inv-dx 20 --repeats 9
@@ -64,41 +61,6 @@ def timer(fns: dict, args_of: dict, repeats: int) -> dict:
 def hlo_size(jitted, *args) -> int:
     txt = jitted.lower(*args).compile().as_text()
     return sum(1 for line in txt.splitlines() if " = " in line and not line.lstrip().startswith("ROOT"))
-
-
-# ----------------------------------------------------------------------------- proposals
-
-
-def stress_divergence_rows(pairs, stress, volume):
-    """Σ_j (V_i² S_i + V_j² S_j) · ∇_i W_ij, component by component: [N, K] row reductions."""
-    import jax.numpy as jnp
-    d = stress.shape[-1]
-    vs = (volume**2)[:, None, None] * stress
-    gw = [pairs.f * pairs.x_ij[..., b] for b in range(d)]
-    sum_gw = [jnp.sum(g, axis=1) for g in gw]
-    out = []
-    for a in range(d):
-        own = sum(vs[:, a, b] * sum_gw[b] for b in range(d))
-        out.append(own + jnp.sum(sum(pairs.gather(vs[:, a, b]) * gw[b] for b in range(d)), axis=1))
-    return jnp.stack(out, axis=-1)
-
-
-def colour_gradient_rows(pairs, volume, colour):
-    """∇C_i^t = (1/V_i) Σ_j V_j² C_j^t ∇_i W_ij, one [N, K] row reduction per channel and axis."""
-    import jax.numpy as jnp
-    d = pairs.x_ij.shape[-1]
-    v2f = jnp.where(pairs.mask, pairs.gather(volume**2) * pairs.f, 0.0)
-    gx = [v2f * pairs.x_ij[..., a] for a in range(d)]
-    out = [jnp.stack([jnp.sum(g * pairs.gather(colour[:, t]), axis=1) for g in gx], -1)
-           for t in range(colour.shape[1])]
-    return jnp.stack(out, axis=1) / volume[:, None, None]
-
-
-def surface_stress_rows(gradients, coefficients, eps):
-    """Π_i = Σ_t c_it S(∇C_i^t) without an einsum (a sum over the few channels)."""
-    from sphjax.physics import surface
-    s = surface.interface_stress(gradients, eps)
-    return (coefficients[:, :, None, None] * s).sum(axis=1)
 
 
 # ----------------------------------------------------------------------------- main
@@ -179,10 +141,11 @@ def main():
     pi = jax.jit(t_colour)(pairs, volume, image)
     eta = prm.eta[jnp.clip(P.phase, 0, m.n_phases - 1)]
 
-    def t_forces(pairs, p, pi, volume, v_eff, sd=forces.stress_divergence):
+    def t_forces(pairs, p, pi, volume, v_eff):
         stress = -p[:, None, None] * jnp.eye(m.dim, dtype=p.dtype) + pi
-        force = sd(pairs, stress, volume) + forces.viscous_force(pairs, v_eff, volume, eta, P.is_wall)
-        acc = force / P.mass[:, None] + prm.gravity
+        pair_force = (forces.stress_pair_force(pairs, stress, volume)
+                      + forces.viscous_pair_force(pairs, v_eff, volume, eta, P.is_wall))
+        acc = pairs.sum(pair_force) / P.mass[:, None] + prm.gravity
         return jnp.where(P.is_wall[:, None], 0.0, acc)
 
     acc = jax.jit(t_forces)(pairs, p, pi, volume, v_eff)
@@ -291,45 +254,11 @@ def main():
               "no_surface_tension": "colour_gradient_css + image_phase"}
     data["variant_expectation"] = expect
 
-    # ---- 3. proposals: einsum-free formulations, same values to round-off
-    cg_new = jax.jit(lambda pr, vol, img: t_colour(pr, vol, img, cg=colour_gradient_rows, ss=surface_stress_rows))
-    f_new = jax.jit(lambda pr, p, pi, vol, ve: t_forces(pr, p, pi, vol, ve, sd=stress_divergence_rows))
-    pi_new = cg_new(pairs, volume, image)
-    acc_new = f_new(pairs, p, pi, volume, v_eff)
-
-    def rel(a, b):
-        return float(jnp.max(jnp.abs(a - b)) / jnp.maximum(jnp.max(jnp.abs(a)), 1e-300))
-
-    prop = timer({"colour_gradient_css": fns["colour_gradient_css"], "colour_gradient_css_rows": cg_new,
-                  "forces": fns["forces"], "forces_rows": f_new},
-                 {"colour_gradient_css": (pairs, volume, image), "colour_gradient_css_rows": (pairs, volume, image),
-                  "forces": (pairs, p, pi, volume, v_eff), "forces_rows": (pairs, p, pi, volume, v_eff)}, args.repeats)
-    prop["max_rel_diff"] = {"surface_stress": rel(pi, pi_new), "acceleration": rel(acc, acc_new)}
-    # inside the full step: patch the two functions in this process only, compile a new chunk
-    saved = (forces.stress_divergence, surface.colour_gradient, surface.surface_stress)
-    forces.stress_divergence, surface.colour_gradient, surface.surface_stress = (
-        stress_divergence_rows, colour_gradient_rows, surface_stress_rows)
-    try:
-        new_chunk = sim.compiled_chunk.__wrapped__(m, k)  # bypass the cache: traced anew with the patch
-        fc = {"current": fns["chunk_per_step"], "proposed": lambda s, nb: new_chunk(s, nb, P, prm, bounds)}
-        pres = timer(fc, {"current": (state, nbrs), "proposed": (state, nbrs)}, args.repeats)
-        a_cur = fc["current"](state, nbrs)["state"]
-        a_new = fc["proposed"](state, nbrs)["state"]
-    finally:
-        forces.stress_divergence, surface.colour_gradient, surface.surface_stress = saved
-    prop["step_current"] = {key: val / k for key, val in pres["current"].items()}
-    prop["step_proposed"] = {key: val / k for key, val in pres["proposed"].items()}
-    prop["max_rel_diff"]["state_after_chunk_position_change"] = rel(a_cur.position - x, a_new.position - x)
-    prop["max_rel_diff"]["state_after_chunk_velocity"] = rel(a_cur.velocity, a_new.velocity)
-    data["proposals"] = prop
-    print("\nproposals (ms):")
-    for q, r in prop.items():
-        print(f"  {q:28s} {r}")
-    # ---- 4. memory locality: the same particles in lattice (cell) order and randomly permuted
+    # ---- 3. memory locality: the same particles in lattice (cell) order and randomly permuted
     import numpy as np
     perm = np.random.default_rng(0).permutation(n)
     shuffled = scene.replace(state=jax.tree.map(lambda a: a[perm] if a.ndim else a, scene.state),
-                             particles=jax.tree.map(lambda a: a[perm], P))
+                             particles=sphjax.Particles.of(P.phase[perm], P.mass[perm], P.is_wall[perm]))
     sh_state, sh_nbrs = sim.prepare(shuffled)
     sh_chunk = sim.compiled_chunk(m, k)
     loc = timer({"lattice_order": fns["chunk_per_step"],

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 
-import jax.numpy as jnp
 
 from .model import Model, Params, Particles, State
 from .neighbours import NeighbourSearch, shift_fn

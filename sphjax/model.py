@@ -55,11 +55,24 @@ class State:
 @_pytree
 @dataclasses.dataclass(frozen=True)
 class Particles:
-    """Per-particle constants: ``phase`` (int, 0..P-1 fluid, P for walls), ``mass``, ``is_wall``."""
+    """Per-particle constants: ``phase`` (int, 0..P-1 fluid, P for walls), ``mass``, ``is_wall``,
+    and ``wall_ids``, the indices of the wall particles (int32 ``[N_w]``, increasing; its length
+    is fixed at trace time, so wall-only terms work on N_w rows instead of N). Build with
+    `Particles.of`, which derives ``wall_ids`` from ``is_wall``."""
 
     phase: jax.Array
     mass: jax.Array
     is_wall: jax.Array
+    wall_ids: jax.Array
+
+    @classmethod
+    def of(cls, phase, mass, is_wall) -> "Particles":
+        wall_ids = np.flatnonzero(np.asarray(is_wall)).astype(np.int32)
+        return cls(phase=jnp.asarray(phase), mass=jnp.asarray(mass), is_wall=jnp.asarray(is_wall),
+                   wall_ids=jnp.asarray(wall_ids))
+
+    def replace(self, **kw) -> "Particles":
+        return dataclasses.replace(self, **kw)
 
     @property
     def n(self) -> int:

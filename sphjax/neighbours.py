@@ -120,6 +120,10 @@ class Pairs:
         """Σ_j a_ij over the neighbours of each i (``a`` is ``[N, K, ...]``, already masked)."""
         return jnp.sum(a, axis=1)
 
+    def rows(self, ids) -> "Pairs":
+        """The pairs of particles ``ids`` only (``[M, K]`` fields; j still indexes all N)."""
+        return jax.tree.map(lambda a: a[ids], self)
+
     def replace_f(self, f) -> "Pairs":
         return dataclasses.replace(self, f=f)
 

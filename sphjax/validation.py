@@ -135,6 +135,9 @@ def check_scene(scene: Scene):
     check_state(scene.state, scene.particles, m)
     check_params(scene.params, m)
     check_particles(scene.particles.phase, scene.particles.is_wall, m.n_phases)
+    if not np.array_equal(np.asarray(scene.particles.wall_ids), np.flatnonzero(np.asarray(scene.particles.is_wall))):
+        raise ValueError("particles.wall_ids must be the indices of the wall particles, "
+                         "np.flatnonzero(particles.is_wall): build Particles with Particles.of(phase, mass, is_wall)")
     mass = np.asarray(scene.particles.mass)
     if not (np.isfinite(mass).all() and (mass > 0).all()):
         raise ValueError("particles.mass must be finite and > 0 for every particle")

@@ -10,7 +10,6 @@ Small scenes (400 particles, at most a few hundred steps). Measured behaviour th
   +7 with the default χ) and the spurious currents grow, but no failure check fires. The test
   pins that: no error, negative recorded min pressure.
 """
-import h5py
 import jax.numpy as jnp
 import numpy as np
 import pytest

@@ -206,9 +206,10 @@ def _with_state(scene, **fields):
     (lambda s: s.replace(params=s.params.replace(sigma_12=-1.0)), ValueError, "params.sigma: sigma_12 must be"),
     (lambda s: s.replace(params=s.params.replace(sigma=s.params.sigma.at[0, 1].set(2.0))), ValueError,
      "params.sigma must be symmetric"),
-    (lambda s: s.replace(particles=s.particles.__class__(phase=s.particles.phase.astype(jnp.float64),
-                                                         mass=s.particles.mass, is_wall=s.particles.is_wall)),
+    (lambda s: s.replace(particles=s.particles.replace(phase=s.particles.phase.astype(jnp.float64))),
      TypeError, "phase must be an integer array"),
+    (lambda s: s.replace(particles=s.particles.replace(wall_ids=jnp.arange(3))), ValueError,
+     "particles.wall_ids must be the indices of the wall particles"),
     (lambda s: "not a scene", TypeError, "scene must be a sphjax Scene"),
 ])
 def test_simulate_checks_its_inputs(scene, make, error, needle):

@@ -105,7 +105,7 @@ def _surface_parts(position, nbrs, particles, params, model):
     grads = surface.colour_gradient(pairs, volume, colour)
     g, c = contact_line.stress_coefficients(grads, particles, particles.phase, params, model)
     pi = surface.surface_stress(g, c, eps=1e-8 / model.h)
-    f_surface = forces.stress_divergence(pairs, pi, volume) / particles.mass[:, None]
+    f_surface = pairs.sum(forces.stress_pair_force(pairs, pi, volume)) / particles.mass[:, None]
     return grads, pi, f_surface, volume
 
 

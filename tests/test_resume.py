@@ -7,7 +7,6 @@ run sums the same pairs in the same order (a re-built list would list them in an
 differ by round-off, ~1e-16 in positions). square_drop(dx=1/20): 400 particles, 200 steps, in
 chunks of 10 steps, with 4 neighbour-list rebuilds on the way.
 """
-import os
 import shutil
 import signal
 import subprocess

@@ -13,7 +13,6 @@ import pytest
 
 import sphjax
 from sphjax import drop_shape, theory
-from sphjax.model import Particles
 from sphjax.neighbours import NeighbourSearch, pair_geometry
 from sphjax.physics.contact_line import image_phase
 from sphjax.scenes.wetting import hydrostatic_column, sessile_drop, spreading_drop, wall_rows
@@ -164,7 +163,7 @@ def _cap_scene(theta, dx, area=0.5, box_width=2.0, box_height=1.0):
     centre = np.array([box_width / 2, -cap["R"] * math.cos(math.radians(theta))])
     inside = (np.sum((x - centre) ** 2, axis=1) < cap["R"] ** 2) & (x[:, 1] > 0)
     phase = np.where(wall, 2, np.where(inside, 0, 1))
-    particles = Particles(phase=jnp.asarray(phase), mass=base.particles.mass, is_wall=base.particles.is_wall)
+    particles = base.particles.replace(phase=jnp.asarray(phase))
     return base.replace(particles=particles), cap
 
 

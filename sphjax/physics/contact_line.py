@@ -24,12 +24,13 @@ def image_phase(pairs: Pairs, particles: Particles, search_radius: float):
     The search reaches a little beyond the kernel cutoff (``search_radius`` = cutoff + skin/2,
     which the skin list holds exactly) so that the deepest wall row still finds the fluid.
     """
-    fluid_j = pairs.listed & ~pairs.gather(particles.is_wall) & (pairs.r < search_radius)
-    distance = jnp.where(fluid_j, pairs.r, jnp.inf)
+    rows = pairs.rows(particles.wall_ids)
+    fluid_j = rows.listed & ~rows.gather(particles.is_wall) & (rows.r < search_radius)
+    distance = jnp.where(fluid_j, rows.r, jnp.inf)
     nearest = jnp.argmin(distance, axis=1)
-    nearest_phase = particles.phase[jnp.take_along_axis(pairs.idx, nearest[:, None], axis=1)[:, 0]]
+    nearest_phase = particles.phase[jnp.take_along_axis(rows.idx, nearest[:, None], axis=1)[:, 0]]
     wall_image = jnp.where(jnp.any(fluid_j, axis=1), nearest_phase, NO_IMAGE)
-    return jnp.where(particles.is_wall, wall_image, particles.phase)
+    return particles.phase.at[particles.wall_ids].set(wall_image)
 
 
 def colour_channels(particles: Particles, image, model: Model):

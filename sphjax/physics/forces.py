@@ -18,22 +18,24 @@ from ..neighbours import Pairs, pair_geometry
 from . import contact_line, density, surface, walls
 
 
-def stress_divergence(pairs: Pairs, stress, volume):
-    """Σ_j (V_i² S_i + V_j² S_j) · ∇_i W_ij for particle stresses ``stress[N, d, d]``."""
-    grad_w = pairs.grad_w()
-    own = jnp.einsum("nab,nb->na", (volume**2)[:, None, None] * stress, pairs.sum(grad_w))
-    vs = pairs.gather((volume**2)[:, None, None] * stress)  # [N, K, d, d]
-    return own + jnp.einsum("nkab,nkb->na", vs, grad_w)
+def stress_pair_force(pairs: Pairs, stress, volume):
+    """(V_i² S_i + V_j² S_j) · ∇_i W_ij of every pair, ``[N, K, d]``, for particle stresses
+    ``stress[N, d, d]``. Pair terms, not their sum: `acceleration` sums them together with the
+    viscous pair terms in one pass over the pairs (written as an explicit product and sum, which
+    XLA:CPU fuses with the gathers; an einsum becomes batched tiny matmuls, 1.3× slower)."""
+    a = (volume**2)[:, None, None] * stress
+    a_sum = a[:, None] + pairs.gather(a)  # [N, K, d, d]
+    return jnp.sum(a_sum * pairs.grad_w()[:, :, None, :], axis=-1)
 
 
-def viscous_force(pairs: Pairs, velocity, volume, eta, is_wall):
-    """Σ_j η̄_ij (V_i² + V_j²) F_ij v_ij with η̄ = η_i for wall neighbours."""
+def viscous_pair_force(pairs: Pairs, velocity, volume, eta, is_wall):
+    """η̄_ij (V_i² + V_j²) F_ij v_ij per pair, ``[N, K, d]``, with η̄ = η_i for wall neighbours."""
     eta_j = pairs.gather(eta)
     eta_i = eta[:, None]
     eta_bar = jnp.where(pairs.gather(is_wall), eta_i, 2.0 * eta_i * eta_j / (eta_i + eta_j))
     coef = eta_bar * ((volume**2)[:, None] + pairs.gather(volume**2)) * pairs.f
     v_ij = velocity[:, None, :] - pairs.gather(velocity)
-    return pairs.sum(coef[..., None] * v_ij)
+    return coef[..., None] * v_ij
 
 
 def acceleration(position, velocity, nbrs, particles: Particles, params: Params, model: Model,
@@ -75,14 +77,13 @@ def acceleration(position, velocity, nbrs, particles: Particles, params: Params,
         if model.walls and model.wall_stress == "S":
             stress = stress + walls.mirrored_wall_stress(pairs, fluid_fluid + fluid_wall, particles)
 
-    force = stress_divergence(pairs, stress, volume)
     eta = params.eta[jnp.clip(particles.phase, 0, model.n_phases - 1)]
-    if model.no_slip or not model.walls:
-        force = force + viscous_force(pairs, v_eff, volume, eta, particles.is_wall)
-    else:  # free slip: no viscous exchange with wall particles
-        fluid_pairs = pairs.replace_f(pairs.f * ~pairs.gather(particles.is_wall))
-        force = force + viscous_force(fluid_pairs, v_eff, volume, eta, particles.is_wall)
-    acc = force / particles.mass[:, None]
+    viscous_pairs = pairs
+    if model.walls and not model.no_slip:  # free slip: no viscous exchange with wall particles
+        viscous_pairs = pairs.replace_f(pairs.f * ~pairs.gather(particles.is_wall))
+    pair_force = (stress_pair_force(pairs, stress, volume)
+                  + viscous_pair_force(viscous_pairs, v_eff, volume, eta, particles.is_wall))
+    acc = pairs.sum(pair_force) / particles.mass[:, None]
     if model.gravity:
         acc = acc + params.gravity
     acc = jnp.where(particles.is_wall[:, None], 0.0, acc)

@@ -8,7 +8,9 @@ ghost velocity extrapolated from its fluid neighbours f (sums over fluid only):
     ṽ_w = Σ_f v_f W_wf / Σ_W                                                  (eq. 22)
     v_w = 2 v_prescribed − ṽ_w = −ṽ_w   for a fixed no-slip wall              (eq. 23)
 
-A wall particle without fluid neighbours gets p_w = χ and ṽ_w = 0.
+A wall particle without fluid neighbours gets p_w = χ and ṽ_w = 0. Every sum runs over the
+wall particles' rows of the pair list only (``particles.wall_ids``), and the results are
+written into the wall entries of the per-particle arrays.
 """
 from __future__ import annotations
 
@@ -18,57 +20,54 @@ from ..model import Params, Particles
 from ..neighbours import Pairs
 
 
-def _fluid_weights(pairs: Pairs, particles: Particles):
-    """W_wf restricted to fluid neighbours, and Σ_W (guarded against 0)."""
-    w = pairs.w * ~pairs.gather(particles.is_wall)
-    total = pairs.sum(w)
+def _fluid_weights(wall_pairs: Pairs, particles: Particles):
+    """W_wf restricted to fluid neighbours, and Σ_W (guarded against 0), on wall rows."""
+    w = wall_pairs.w * ~wall_pairs.gather(particles.is_wall)
+    total = wall_pairs.sum(w)
     return w, total, total > 0
 
 
 def wall_pressure(pairs: Pairs, pressure, density, particles: Particles, params: Params, gravity: bool):
     """Extrapolated wall pressure p_w (Adami 2012 eq. 27); fluid entries are returned unchanged."""
-    w, total, has_fluid = _fluid_weights(pairs, particles)
-    num = pairs.sum(w * pairs.gather(pressure))
+    rows = pairs.rows(particles.wall_ids)
+    w, total, has_fluid = _fluid_weights(rows, particles)
+    num = rows.sum(w * rows.gather(pressure))
     if gravity:
-        rho_x = pairs.sum((w * pairs.gather(density))[..., None] * pairs.x_ij)
+        rho_x = rows.sum((w * rows.gather(density))[..., None] * rows.x_ij)
         num = num + rho_x @ params.gravity
     p_w = jnp.where(has_fluid, num / jnp.where(has_fluid, total, 1.0), params.chi)
-    return jnp.where(particles.is_wall, p_w, pressure)
+    return pressure.at[particles.wall_ids].set(p_w)
 
 
 def fluid_average(pairs: Pairs, values, particles: Particles):
     """Shepard average over fluid neighbours, Σ_f a_f W_wf / Σ_f W_wf (0 without fluid in reach),
-    for per-particle ``values`` of any trailing shape ``[N, ...]``."""
-    w, total, has_fluid = _fluid_weights(pairs, particles)
+    of per-particle ``values[N, ...]`` at each wall particle: ``[N_w, ...]``."""
+    rows = pairs.rows(particles.wall_ids)
+    w, total, has_fluid = _fluid_weights(rows, particles)
     extra = (1,) * (values.ndim - 1)
-    num = pairs.sum(w.reshape(w.shape + extra) * pairs.gather(values))
+    num = rows.sum(w.reshape(w.shape + extra) * rows.gather(values))
     return jnp.where(has_fluid.reshape(has_fluid.shape + extra),
                      num / jnp.where(has_fluid, total, 1.0).reshape(total.shape + extra), 0.0)
 
 
 def wall_velocity(pairs: Pairs, velocity, particles: Particles):
     """Ghost velocity of wall particles for the no-slip viscous term: −ṽ_w (eq. 22–23)."""
-    return jnp.where(particles.is_wall[:, None], -fluid_average(pairs, velocity, particles), velocity)
-
-
-def wall_stress(pairs: Pairs, stress, particles: Particles):
-    """Fluid stress extrapolated into the wall like the pressure: Π_w = Σ_f Π_f W_wf / Σ_f W_wf."""
-    return jnp.where(particles.is_wall[:, None, None], fluid_average(pairs, stress, particles), 0.0)
+    return velocity.at[particles.wall_ids].set(-fluid_average(pairs, velocity, particles))
 
 
 def wall_normal(pairs: Pairs, particles: Particles):
-    """Unit normal of each wall particle pointing into the fluid: n_w ∝ Σ_f ∇_w W_wf (the
-    gradient points from w towards its fluid neighbours); zero without fluid in reach."""
-    w_fluid = ~pairs.gather(particles.is_wall)
-    g = pairs.sum(jnp.where(w_fluid[..., None], pairs.grad_w(), 0.0))
+    """Unit normal of each wall particle ``[N_w, d]`` pointing into the fluid: n_w ∝ Σ_f ∇_w W_wf
+    (the gradient points from w towards its fluid neighbours); zero without fluid in reach."""
+    rows = pairs.rows(particles.wall_ids)
+    w_fluid = ~rows.gather(particles.is_wall)
+    g = rows.sum(jnp.where(w_fluid[..., None], rows.grad_w(), 0.0))
     norm2 = jnp.sum(g**2, axis=-1, keepdims=True)
     present = norm2 > 0
-    n = g / jnp.sqrt(jnp.where(present, norm2, 1.0))
-    return jnp.where(present & particles.is_wall[:, None], n, 0.0)
+    return jnp.where(present, g / jnp.sqrt(jnp.where(present, norm2, 1.0)), 0.0)
 
 
 def mirrored_wall_stress(pairs: Pairs, stress, particles: Particles):
-    """Symmetry condition for a stress at the wall (wall-stress variant "S"):
+    """Symmetry condition for a stress at the wall (wall-stress variant "S"), zero on fluid:
 
         Π_w = R Π̃_w R,   R = I − 2 n_w n_w,   Π̃_w = Σ_f Π_f W_wf / Σ_f W_wf
 
@@ -81,5 +80,6 @@ def mirrored_wall_stress(pairs: Pairs, stress, particles: Particles):
     n = wall_normal(pairs, particles)
     d = n.shape[-1]
     reflect = jnp.eye(d, dtype=n.dtype) - 2.0 * n[:, :, None] * n[:, None, :]
-    extrapolated = wall_stress(pairs, stress, particles)
-    return jnp.einsum("nab,nbc,ncd->nad", reflect, extrapolated, reflect)
+    extrapolated = fluid_average(pairs, stress, particles)
+    mirrored = jnp.einsum("nab,nbc,ncd->nad", reflect, extrapolated, reflect)
+    return jnp.zeros_like(stress).at[particles.wall_ids].set(mirrored)

@@ -152,7 +152,7 @@ def assemble(*, name: str, kwargs: dict, position, phase, is_wall, domain: Domai
     state = State(position=jnp.asarray(position, ftype), velocity=jnp.zeros((n, dim), ftype),
                   acceleration=jnp.zeros((n, dim), ftype), density=jnp.asarray(rho_of, ftype),
                   pressure=jnp.full((n,), chi, ftype), time=jnp.zeros((), ftype))
-    particles = Particles(phase=jnp.asarray(phase), mass=jnp.asarray(mass, ftype), is_wall=jnp.asarray(is_wall))
+    particles = Particles.of(phase=phase, mass=jnp.asarray(mass, ftype), is_wall=is_wall)
     params = Params(sigma=jnp.asarray(sigma, ftype), rho0=jnp.asarray(rho0, ftype), eta=jnp.asarray(eta, ftype),
                     p0=jnp.asarray(p0, ftype), chi=jnp.asarray(chi, ftype), gravity=jnp.asarray(g, ftype),
                     dt=jnp.asarray(dt, ftype))
