@@ -124,19 +124,18 @@ def main():
         return walls.wall_pressure(pairs, p, rho, P, prm, m.gravity), walls.wall_velocity(pairs, v, P)
 
     p, v_eff = jax.jit(t_walls)(pairs, p, rho, v)
-    search_radius = m.cutoff + 0.5 * m.skin * m.dx
 
     def t_image(pairs):
-        return contact_line.image_phase(pairs, P, search_radius)
+        return contact_line.image_colour(pairs, P, m, x.dtype)
 
     image = jax.jit(t_image)(pairs)
 
-    def t_colour(pairs, volume, image, cg=surface.colour_gradient, ss=surface.surface_stress):
-        colour = contact_line.colour_channels(P, image, m).astype(volume.dtype)
-        grads = cg(pairs, volume, colour)
+    def t_colour(pairs, volume, image):
+        colour = contact_line.colour_channels(P, image, m)
+        grads = surface.colour_gradient(pairs, volume, colour)
         g, c = contact_line.stress_coefficients(grads, P, image, prm, m)
         eps, nph = 1e-8 / m.h, m.n_phases
-        return ss(g[:, :nph], c[:, :nph], eps) + ss(g[:, nph:], c[:, nph:], eps)
+        return surface.surface_stress(g[:, :nph], c[:, :nph], eps) + surface.surface_stress(g[:, nph:], c[:, nph:], eps)
 
     pi = jax.jit(t_colour)(pairs, volume, image)
     eta = prm.eta[jnp.clip(P.phase, 0, m.n_phases - 1)]

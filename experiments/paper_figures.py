@@ -1,12 +1,13 @@
 """Reproduce the figures of Adami, Hu & Adams, "Contact line hydrodynamics with SPH".
 
-    python experiments/paper_figures.py fig345 [--dx 20] [--t-end 10]   # 90°: original vs image, KE
+    python experiments/paper_figures.py fig345 [--dx 20] [--t-end 10]   # 90°: original vs image treatments, KE
     python experiments/paper_figures.py fig6   [--dx 20] [--t-end 8]    # wetting 60° / non-wetting 120°
     python experiments/paper_figures.py fig7   [--dx 10] [--eo 0.001 0.1 1 5 20]   # e/e0 against Eo
 
 Each writes PNGs and a JSON of the numbers into experiments/results/ (paper_fig*.png/json).
-Options choose the resolution (1/dx) and the wall-stress variant; the defaults are the ones
-the committed results were made with (see experiments/README.md).
+Options choose the resolution (1/dx), the wall-stress variant and, for fig6/fig7, the
+contact-line treatment (default: the scenes' default, "smooth_image"; fig345 runs all three);
+the defaults are the ones the committed results were made with (see experiments/README.md).
 """
 from __future__ import annotations
 
@@ -41,13 +42,18 @@ def _run(scene, t_end, n_records=60):
     return result, time.time() - started
 
 
+METHODS = (("none", "original method (Fig. 3)"), ("image", "image phase (Fig. 4)"),
+           ("smooth_image", "smooth image colour"))
+
+
 def fig345(args):
-    """Fig. 3/4 snapshots (original vs image method) and Fig. 5 drop kinetic energy, with the
-    free drop of the same area as the symmetric reference (a full circle of twice the area in a
-    periodic box: its half is the paper's drop with a symmetry plane)."""
+    """Fig. 3/4 snapshots (original method, the paper's image phase, the smooth image colour) and
+    Fig. 5 drop kinetic energy, with the free drop of the same area as the symmetric reference (a
+    full circle of twice the area in a periodic box: its half is the paper's drop with a symmetry
+    plane)."""
     dx = 1.0 / args.dx
     out, runs = {"dx": dx, "variant": args.variant, **_machine()}, {}
-    for method in ("none", "image"):
+    for method, _ in METHODS:
         scene = sphjax.scenes.sessile_drop(dx=dx, contact_line=method, wall_stress=args.variant)
         runs[method], wall = _run(scene, args.t_end)
         out[method] = {"wall_time_s": wall, "n_particles": scene.particles.n}
@@ -56,8 +62,8 @@ def fig345(args):
     runs["free"], wall = _run(free, args.t_end)
     out["free"] = {"wall_time_s": wall, "n_particles": free.particles.n}
 
-    fig = Figure(figsize=(12, 4.2))
-    for ax, method, title in zip(fig.subplots(1, 2), ("none", "image"), ("original method (Fig. 3)", "image phase (Fig. 4)")):
+    fig = Figure(figsize=(16, 4.2))
+    for ax, (method, title) in zip(fig.subplots(1, 3), METHODS):
         r = runs[method]
         plotting.plot_particles(r.state, r.scene, ax=ax)
         ax.set_xlim(0.7, 2.3), ax.set_ylim(-0.12, 0.8)
@@ -66,29 +72,33 @@ def fig345(args):
 
     fig = Figure(figsize=(6, 4))
     ax = fig.subplots()
-    for key, label in (("none", "original method"), ("image", "image phase"), ("free", "free drop (symmetric reference)")):
+    for key, label in METHODS + (("free", "free drop (symmetric reference)"),):
         h = runs[key].history
         ke = h["kinetic_energy"][:, 0] * (0.5 if key == "free" else 1.0)  # half of the full circle
         ax.semilogy(h["t"][1:], ke[1:], label=label)
         late = h["t"] >= 0.8 * h["t"][-1]
         out[key]["ke_drop_late"] = float(np.mean(ke[late]))
         out[key]["t"], out[key]["ke_drop"] = h["t"].tolist(), ke.tolist()
-    out["ke_ratio_original_over_image"] = out["none"]["ke_drop_late"] / out["image"]["ke_drop_late"]
-    ax.set_xlabel("t"), ax.set_ylabel("kinetic energy of the drop"), ax.legend()
-    ax.set_title(f"Fig. 5: θ = 90°, Δx = 1/{args.dx}; late KE ratio {out['ke_ratio_original_over_image']:.0f}×")
+        out[key]["angle_late"] = float(np.mean(h["contact_angle"][late])) if key != "free" else None
+    for key in ("image", "smooth_image"):
+        out[f"ke_ratio_original_over_{key}"] = out["none"]["ke_drop_late"] / out[key]["ke_drop_late"]
+    ax.set_xlabel("t"), ax.set_ylabel("kinetic energy of the drop"), ax.legend(fontsize=8)
+    ax.set_title(f"Fig. 5: θ = 90°, Δx = 1/{args.dx}; late KE ratio {out['ke_ratio_original_over_image']:.0f}× "
+                 f"(image), {out['ke_ratio_original_over_smooth_image']:.0f}× (smooth)", fontsize=9)
     _save(fig, "paper_fig5_kinetic_energy.png")
     (RESULTS / "paper_fig345.json").write_text(json.dumps(out, indent=1))
-    print(f"late drop KE: original {out['none']['ke_drop_late']:.3e}, image {out['image']['ke_drop_late']:.3e}, "
-          f"free {out['free']['ke_drop_late']:.3e}; ratio {out['ke_ratio_original_over_image']:.0f}")
+    print("late drop KE: " + ", ".join(f"{k} {out[k]['ke_drop_late']:.3e}" for k in ("none", "image", "smooth_image", "free"))
+          + f"; ratios {out['ke_ratio_original_over_image']:.0f} (image), {out['ke_ratio_original_over_smooth_image']:.0f} (smooth)")
 
 
 def fig6(args):
     """Fig. 6: wetting (σ¹ʷ = 0.5, σ²ʷ = 1 → 60°) and non-wetting (1, 0.5 → 120°) drops."""
     dx = 1.0 / args.dx
-    out = {"dx": dx, "variant": args.variant, **_machine(), "cases": []}
+    out = {"dx": dx, "variant": args.variant, "contact_line": args.contact_line, **_machine(), "cases": []}
     fig = Figure(figsize=(12, 4.2))
     for ax, (s1w, s2w) in zip(fig.subplots(1, 2), ((0.5, 1.0), (1.0, 0.5))):
-        scene = sphjax.scenes.sessile_drop(dx=dx, sigma_1w=s1w, sigma_2w=s2w, wall_stress=args.variant)
+        scene = sphjax.scenes.sessile_drop(dx=dx, sigma_1w=s1w, sigma_2w=s2w, wall_stress=args.variant,
+                                           contact_line=args.contact_line)
         r, wall = _run(scene, args.t_end)
         late = r.history["t"] >= 0.75 * r.history["t"][-1]
         young = scene.info["young_angle"]
@@ -109,11 +119,12 @@ def fig6(args):
 def fig7(args):
     """Fig. 7: e/e0 against Eo with the asymptotes (paper eqs. 10, 11) and the exact 2-D solution."""
     dx = 1.0 / args.dx
-    out = {"dx": dx, "variant": args.variant, **_machine(), "cases": []}
+    out = {"dx": dx, "variant": args.variant, "contact_line": args.contact_line, **_machine(), "cases": []}
     if args.replot:
         return plot_fig7(json.loads((RESULTS / "paper_fig7.json").read_text()))
     for eo in args.eo:
-        scene = sphjax.scenes.spreading_drop(eotvos=eo, dx=dx, wall_stress=args.variant)
+        scene = sphjax.scenes.spreading_drop(eotvos=eo, dx=dx, wall_stress=args.variant,
+                                             contact_line=args.contact_line)
         r, wall = _run(scene, args.t_end or scene.info["t_end"], n_records=40)
         late = r.history["t"] >= 0.75 * r.history["t"][-1]
         e0 = theory.cap_height_small_eotvos(1.0, 90.0)
@@ -149,6 +160,8 @@ def main():
     ap.add_argument("--dx", type=int, default=20, help="1/dx")
     ap.add_argument("--t-end", type=float, default=None)
     ap.add_argument("--variant", default="B", help="wall-stress variant")
+    ap.add_argument("--contact-line", default="smooth_image", choices=["smooth_image", "image", "none"],
+                    help="fig6/fig7: contact-line treatment")
     ap.add_argument("--eo", type=float, nargs="+", default=[0.001, 0.1, 1.0, 5.0, 20.0])
     ap.add_argument("--replot", action="store_true", help="fig7: redraw from the saved JSON")
     args = ap.parse_args()

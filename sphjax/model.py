@@ -21,7 +21,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-CONTACT_LINE_TREATMENTS = ("none", "image")
+CONTACT_LINE_TREATMENTS = ("none", "image", "smooth_image")
 WALL_STRESS_VARIANTS = ("0", "A", "B", "S")
 DTYPES = ("float32", "float64")
 
@@ -168,7 +168,10 @@ class Model:
     walls          wall particles exist (wall BC, wall phase in the σ matrix).
     gravity        a body-force term exists.
     surface_tension  the CSS surface stress exists.
-    contact_line   "none" (Hu & Adams 2006) or "image" (Adami, Hu & Adams image phase).
+    contact_line   "none" (Hu & Adams 2006), "image" (Adami, Hu & Adams: each wall particle
+                   takes the phase of its nearest fluid particle) or "smooth_image" (each wall
+                   particle takes the kernel-weighted mean colour of its fluid neighbours,
+                   `contact_line.smooth_image_colour`: continuous in the particle positions).
     wall_stress    "0", "A", "B" or "S": which surface stress wall particles carry
                    (METHOD.md §7.2; "S" = the fluid's surface stress mirrored in the wall,
                    `walls.mirrored_wall_stress`, with the whole fluid–wall stress on the fluid
@@ -206,8 +209,8 @@ class Model:
             raise ValueError(f"dtype must be one of {DTYPES}, got {self.dtype!r}")
         if not self.dx > 0 or not self.h > 0:
             raise ValueError(f"dx and h must be > 0, got dx={self.dx}, h={self.h}")
-        if self.contact_line == "image" and not self.walls:
-            raise ValueError("contact_line='image' needs walls")
+        if self.contact_line != "none" and not self.walls:
+            raise ValueError(f"contact_line={self.contact_line!r} needs walls")
 
     @property
     def cutoff(self) -> float:

@@ -11,9 +11,13 @@ and |∇C| Δx = 0.46 on the first particle row of a flat interface (h = Δx), a
 One reference pressure for all phases, p0 = max_k ρ_k c_k²/γ, so that phases at rest density
 share a pressure; each phase then has sound speed (γ p0/ρ_k)^(1/2) ≥ c_k.
 
-Background pressure: χ = χ_factor · 0.23 σ/Δx · (h/Δx)⁻¹ + σ/L + ρ_max |g| H, with χ_factor = 2
-by default — twice the interface-layer dip, the capillary pressure and the hydrostatic head, so
-that p > 0 everywhere (the run monitors min p).
+Background pressure: χ = χ_factor · 0.23 σ/Δx · (h/Δx)⁻¹ + σ/L + ρ_max |g| H, with χ_factor = 4
+by default — four times the flat-interface dip, the capillary pressure and the hydrostatic head.
+Twice the dip keeps p > 0 in a free drop, but the dip at a contact line is ~2.1× the flat one
+(experiments/README_stability.md), and at χ_factor = 2 the particles at the interface rearrange
+in bursts: a free drop at Δx = 1/20 and t ∈ [5, 10] keeps a kinetic energy of 2.5e-5, against
+3e-7 at χ_factor = 4 (5e-7 at 8, 6e-7 at 16), and a sessile drop with the image condition 1e-6–1e-5
+against 4e-8 (experiments/README.md, "Background pressure").
 """
 from __future__ import annotations
 
@@ -41,6 +45,6 @@ def reference_pressure(rho0, speeds, gamma: float = 7.0) -> float:
 
 def background_pressure(sigma: float, dx: float, length: float, rho_max: float = 1.0,
                         gravity: float = 0.0, height: float = 0.0, h_factor: float = 1.0,
-                        chi_factor: float = 2.0) -> float:
+                        chi_factor: float = 4.0) -> float:
     """χ = χ_factor · 0.23 σ/(h_factor Δx) + σ/L + ρ_max |g| H."""
     return chi_factor * INTERFACE_DIP * sigma / (h_factor * dx) + sigma / length + rho_max * gravity * height

@@ -1,8 +1,9 @@
 """The contact-line condition on short, coarse sessile-drop runs (Δx = 1/15, a 2 × 1 channel).
 
-Measured with the default wall-stress variant B (experiments/README.md has the long runs):
-at t = 4 the drop's kinetic energy with the image method is ~160× below the original method's,
-and the wetting / non-wetting drops sit on the right side of 90° at the right distance.
+Measured with the default wall-stress variant B and χ rule (experiments/README.md has the long
+runs): at t = 4 the drop's kinetic energy with the paper's image phase is ~240× below the
+original method's, with the smooth image colour (the default) ~30×; at t = 8 the smooth
+treatment gives 117.5° for Young's 120° and 57.8° for 60°.
 """
 import numpy as np
 import pytest
@@ -22,7 +23,7 @@ def _late(result, key):
 @pytest.fixture(scope="module")
 def ninety_degree_runs():
     runs = {}
-    for method in ("none", "image"):
+    for method in ("none", "image", "smooth_image"):
         scene = sphjax.scenes.sessile_drop(contact_line=method, **COARSE)
         runs[method] = sphjax.simulate(scene, t_end=4.0, n_records=20)
     return runs
@@ -31,25 +32,30 @@ def ninety_degree_runs():
 def test_image_phase_removes_the_contact_line_currents(ninety_degree_runs):
     """Paper Fig. 5: the image method's drop kinetic energy is orders of magnitude lower.
 
-    The paper reports ~10³ after long runs; this short coarse run gives ~160×; a drop in the
-    original method keeps its spurious vortices, so a ratio below 30 means the condition is off.
+    The paper reports ~10³ after long runs (we measure 9 000× at Δx = 1/20, t = 10); this short
+    coarse run gives ~240× for the paper's image phase and ~30× for the smooth image colour,
+    whose contact line is still moving at t = 4. Without the condition the ratio is 1.
     """
     ke = {m: _late(r, "kinetic_energy")[:, 0].mean() for m, r in ninety_degree_runs.items()}
-    assert ke["none"] / ke["image"] > 30
+    assert ke["none"] / ke["image"] > 100
+    assert ke["none"] / ke["smooth_image"] > 10
 
 
-def test_neutral_wall_keeps_ninety_degrees(ninety_degree_runs):
-    """σ¹ʷ = σ²ʷ = 0: the image method holds the contact angle at 90° (within 4° on this grid)."""
-    angle = _late(ninety_degree_runs["image"], "contact_angle").mean()
+@pytest.mark.parametrize("method", ["image", "smooth_image"])
+def test_neutral_wall_keeps_ninety_degrees(ninety_degree_runs, method):
+    """σ¹ʷ = σ²ʷ = 0: both image treatments hold the contact angle near 90° (89.0° and 87.8° on
+    this grid at t = 4; the original method's spurious vortices move it by more)."""
+    angle = _late(ninety_degree_runs[method], "contact_angle").mean()
     assert angle == pytest.approx(90.0, abs=4.0)
 
 
 @pytest.mark.parametrize("sigma_1w, sigma_2w", [(1.0, 0.5), (0.5, 1.0)])
 def test_wetting_and_non_wetting_angles(sigma_1w, sigma_2w):
-    """Young: 120° for (σ¹ʷ, σ²ʷ) = (1, 0.5), 60° for (0.5, 1). The tolerance, 10°, catches a
-    swapped sign (120 ↔ 60) and a wall tension at half strength (104.5° / 75.5°)."""
+    """Young: 120° for (σ¹ʷ, σ²ʷ) = (1, 0.5), 60° for (0.5, 1); measured 117.5° and 57.8°. The
+    tolerance, 6°, catches a swapped sign (120 ↔ 60) and a wall tension at half strength
+    (104.5° / 75.5°)."""
     scene = sphjax.scenes.sessile_drop(sigma_1w=sigma_1w, sigma_2w=sigma_2w, **COARSE)
     young = theory.young_angle(1.0, sigma_1w, sigma_2w)
     result = sphjax.simulate(scene, t_end=8.0, n_records=20)  # the 60° drop still spreads at t = 4
     angle = _late(result, "contact_angle").mean()
-    assert angle == pytest.approx(young, abs=10.0)
+    assert angle == pytest.approx(young, abs=6.0)

@@ -101,9 +101,10 @@ def _surface_parts(position, nbrs, particles, params, model):
     library's own building blocks, as `forces.acceleration` assembles them."""
     pairs = pair_geometry(position, nbrs, model)
     volume = density.particle_volume(density.number_density(pairs, model), particles, model)
-    colour = contact_line.colour_channels(particles, particles.phase, model).astype(position.dtype)
+    image = contact_line.image_colour(pairs, particles, model, position.dtype)
+    colour = contact_line.colour_channels(particles, image, model)
     grads = surface.colour_gradient(pairs, volume, colour)
-    g, c = contact_line.stress_coefficients(grads, particles, particles.phase, params, model)
+    g, c = contact_line.stress_coefficients(grads, particles, image, params, model)
     pi = surface.surface_stress(g, c, eps=1e-8 / model.h)
     f_surface = pairs.sum(forces.stress_pair_force(pairs, pi, volume)) / particles.mass[:, None]
     return grads, pi, f_surface, volume

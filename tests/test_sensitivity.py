@@ -45,8 +45,8 @@ def test_equilibrium_stencil_equals_single_runs(scene):
     """The batched stencil (one vmapped window for σ¹ʷ ± δ) gives the central difference that
     two separate single-member windows give, to round-off."""
     delta = 0.1
-    angle, grads, info = sens.sensitivity(scene, T_END, wrt="sigma_1w", window=WINDOW, delta=delta, points=3,
-                                          return_info=True)
+    angle, grads, info = sens.sensitivity(scene, T_END, wrt="sigma_1w", method="equilibrium", window=WINDOW,
+                                          delta=delta, points=3, return_info=True)
     assert info["method"] == "equilibrium" and len(info["members"]) == 3
     angle_d, grads_d = sens.finite_difference(scene, T_END, wrt="sigma_1w", method="window", window=WINDOW,
                                               step=delta)
@@ -91,6 +91,11 @@ def test_calibrate_loop_reaches_target(scene, monkeypatch):
     assert max(abs(b - a) for a, b in zip(values, values[1:])) <= 0.25 + 1e-12  # clipped steps
     assert fit.young["sigma_1w"] == pytest.approx(0.5 - math.cos(math.radians(120.0)))
     assert np.all(np.diff(fit.history["time"]) > 0)  # warm starts: time goes on
+
+
+def test_default_method_follows_the_contact_line_treatment(scene):
+    assert sens.default_method(scene) == "window"  # the smooth image colour
+    assert sens.default_method(sphjax.scenes.sessile_drop(dx=1 / 20, contact_line="image")) == "equilibrium"
 
 
 def test_stencil_slope_is_least_squares():

@@ -14,7 +14,7 @@ import pytest
 import sphjax
 from sphjax import drop_shape, theory
 from sphjax.neighbours import NeighbourSearch, pair_geometry
-from sphjax.physics.contact_line import image_phase
+from sphjax.physics.contact_line import image_phase, smooth_image_colour
 from sphjax.scenes.wetting import hydrostatic_column, sessile_drop, spreading_drop, wall_rows
 
 # ----------------------------------------------------------------------------- builders
@@ -36,7 +36,7 @@ def test_sessile_drop_defaults():
     assert s.info["theory"]["R"] == pytest.approx(0.56419, abs=1e-5)
     assert s.info["wall_y"] == 0.0 and s.info["centre_x"] == pytest.approx(1.5)
     assert np.all(phase[wall] == 2) and np.all(np.asarray(s.state.velocity) == 0)
-    assert s.model.walls and s.model.contact_line == "image" and s.model.wall_stress == "B"
+    assert s.model.walls and s.model.contact_line == "smooth_image" and s.model.wall_stress == "B"
     assert s.model.domain.periodic == (True, False)
     assert s.info["n_fluid"] == 90 * 45 and s.info["n_wall"] == 2 * 3 * 90
     # The drop block: 30 columns x 15 rows standing on the wall, centred.
@@ -149,6 +149,41 @@ def test_image_phase_copies_the_column_above():
     assert np.sum(image[bottom] == 0) == 3 * 30  # the 30 columns under the drop
     assert np.all(image[wall & (x[:, 1] > 0)] == 1)  # the lid sees only ambient
     assert np.array_equal(image[~wall], phase[~wall])
+
+
+def test_smooth_image_colour_is_a_continuous_mean_of_the_fluid_above():
+    """Shepard mean of the fluid colours: a partition of unity on every wall particle that sees
+    fluid, the column's phase far from the drop's edges, a monotone ramp across an edge, and a
+    nonzero derivative with respect to the position of the drop particle at the corner (the
+    nearest-neighbour image phase is piecewise constant there)."""
+    s = sessile_drop()
+    m = s.model
+    radius = m.cutoff + 0.5 * m.skin * m.dx
+    nbrs = NeighbourSearch(m).allocate(s.state.position)
+
+    def colour_of(position):
+        return smooth_image_colour(pair_geometry(position, nbrs, m), s.particles, radius, 2, 2)
+
+    colour = np.asarray(colour_of(s.state.position))
+    x = np.asarray(s.state.position)
+    wall = np.asarray(s.particles.is_wall)
+    bottom = wall & (x[:, 1] < 0)
+    assert np.all(colour[~wall] == 0)
+    assert np.allclose(colour[bottom].sum(axis=1), 1.0, atol=1e-12)
+    assert colour.min() >= 0.0
+    drop = ~wall & (np.asarray(s.particles.phase) == 0)
+    left, right = x[drop, 0].min() - m.dx / 2, x[drop, 0].max() + m.dx / 2
+    inner = bottom & (x[:, 0] > left + radius) & (x[:, 0] < right - radius)
+    outer = bottom & ((x[:, 0] < left - radius) | (x[:, 0] > right + radius))
+    assert np.allclose(colour[inner, 0], 1.0, atol=1e-12) and np.all(colour[outer, 0] == 0.0)
+    top_row = bottom & (x[:, 1] > -m.dx) & (np.abs(x[:, 0] - left) < radius)
+    order = np.argsort(x[top_row, 0])
+    ramp = colour[top_row, 0][order]
+    assert np.all(np.diff(ramp) >= 0) and ramp[0] < 0.1 and ramp[-1] > 0.9
+    corner = int(np.flatnonzero(drop & (x[:, 1] < m.dx))[np.argmin(x[drop & (x[:, 1] < m.dx), 0])])
+    under = int(np.flatnonzero(top_row)[np.argmin(np.abs(x[top_row, 0] - x[corner, 0]))])
+    grad = jax.grad(lambda p: colour_of(p)[under, 0])(s.state.position)
+    assert abs(float(grad[corner, 1])) > 1.0  # per unit length (the corner sits straight above)
 
 
 # ----------------------------------------------------------------------------- synthetic caps

@@ -3,12 +3,16 @@
 `image_phase` gives every wall particle the phase of its nearest fluid particle; the fluid–fluid
 colour gradient then counts wall particles of image phase l as phase l, which continues the
 fluid–fluid interface through the wall and balances the stress at the triple point
-(paper §III; METHOD.md §7.2). `stress_coefficients` assembles who feels which stress.
+(paper §III; METHOD.md §7.2). `smooth_image_colour` is the continuous alternative: the
+kernel-weighted mean colour of the fluid neighbours. `image_colour` gives either as a colour
+matrix ``[N, P]`` and `stress_coefficients` assembles who feels which stress.
 """
 from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
+
+from ..kernels import CUTOFF_RATIO, quintic_w
 
 from ..model import Model, Params, Particles
 from ..neighbours import Pairs
@@ -33,36 +37,70 @@ def image_phase(pairs: Pairs, particles: Particles, search_radius: float):
     return particles.phase.at[particles.wall_ids].set(wall_image)
 
 
-def colour_channels(particles: Particles, image, model: Model):
-    """C_j^t for the colour channels of the model, ``[N, T]``.
+def smooth_image_colour(pairs: Pairs, particles: Particles, search_radius: float, n_phases: int, dim: int):
+    """Image colour of each wall particle w as the Shepard mean of its fluid neighbours' colours,
 
-    Channels: real fluid of phase l (l < P); with the image method, wall particles of image
-    phase l (P + l); with walls, every wall particle (last channel).
+        C̃_w^l = Σ_f W̃_wf [phase_f = l] / Σ_f W̃_wf ,
+
+    with the quintic kernel W̃ of support ``search_radius`` (cutoff + skin/2, so that the deepest
+    wall row still sees fluid). Unlike the nearest-neighbour `image_phase` it changes
+    continuously as fluid particles move past the wall, so a contact line has no lattice-sized
+    steps to pin on and the colour has a derivative. ``[N, P]``: rows of fluid particles and of
+    walls without fluid in reach are zero."""
+    rows = pairs.rows(particles.wall_ids)
+    fluid_j = rows.listed & ~rows.gather(particles.is_wall) & (rows.r < search_radius)
+    w = jnp.where(fluid_j, quintic_w(rows.r, search_radius / CUTOFF_RATIO, dim), 0.0)
+    colour = jax.nn.one_hot(rows.gather(particles.phase), n_phases, dtype=w.dtype)  # walls (P): 0
+    total = jnp.sum(w, axis=1)
+    mean = jnp.sum(w[..., None] * colour, axis=1) / jnp.where(total > 0, total, 1.0)[:, None]
+    return jnp.zeros((particles.n, n_phases), w.dtype).at[particles.wall_ids].set(mean)
+
+
+def image_colour(pairs: Pairs, particles: Particles, model: Model, dtype):
+    """C̃_w^l of the model's contact-line treatment, ``[N, P]`` (zero on fluid rows): the one-hot
+    `image_phase` ("image"), `smooth_image_colour` ("smooth_image"), or zero ("none": wall
+    particles count in no fluid–fluid colour and carry no fluid–fluid stress)."""
+    P = model.n_phases
+    radius = model.cutoff + 0.5 * model.skin * model.dx
+    if model.contact_line == "image":
+        image = image_phase(pairs, particles, radius)
+        return jax.nn.one_hot(jnp.where(particles.is_wall, image, NO_IMAGE), P, dtype=dtype)
+    if model.contact_line == "smooth_image":
+        return smooth_image_colour(pairs, particles, radius, P, model.dim).astype(dtype)
+    return jnp.zeros((particles.n, P), dtype)
+
+
+def colour_channels(particles: Particles, image, model: Model):
+    """C_j^t for the colour channels of the model, ``[N, T]``; ``image`` is `image_colour`.
+
+    Channels: real fluid of phase l (l < P); with an image treatment, the image colour l of wall
+    particles (P + l); with walls, every wall particle (last channel).
     """
     P = model.n_phases
     fluid = ~particles.is_wall
-    channels = [jax.nn.one_hot(jnp.where(fluid, particles.phase, NO_IMAGE), P)]
-    if model.contact_line == "image":
-        channels.append(jax.nn.one_hot(jnp.where(fluid, NO_IMAGE, image), P))
+    channels = [jax.nn.one_hot(jnp.where(fluid, particles.phase, NO_IMAGE), P, dtype=image.dtype)]
+    if model.contact_line != "none":
+        channels.append(image)
     if model.walls:
-        channels.append(particles.is_wall[:, None])
-    return jnp.concatenate(channels, axis=1).astype(jnp.result_type(float))
+        channels.append(particles.is_wall[:, None].astype(image.dtype))
+    return jnp.concatenate(channels, axis=1)
 
 
 def stress_coefficients(channel_gradients, particles: Particles, image, params: Params, model: Model):
     """Gradients and σ-weights whose `surface_stress` is Π_i, per METHOD.md §7.2.
 
     Fluid particle of phase k:  Σ_l σ^{kl} S(∇C^{l}_ff) + σ^{kw} S(∇C^{w}),
-    where ∇C_ff^l counts real phase-l fluid plus (image method) walls of image phase l.
-    Wall particle, variant "A": Σ_l σ^{wl} S(∇C^l_real); "B": A + Σ_l σ^{img,l} S(∇C^l_ff);
-    "0": no stress; "S": no stress of its own (the mirrored fluid stress is added in `forces`)
-    and twice the one-sided fluid–wall stress on fluid particles.
+    where ∇C_ff^l counts real phase-l fluid plus (image treatments) the image colour l of walls.
+    Wall particle, variant "A": Σ_l σ^{wl} S(∇C^l_real); "B": A + Σ_{m,l} C̃_w^m σ^{ml} S(∇C^l_ff)
+    (for the one-hot image phase m: σ^{ml}); "0": no stress; "S": no stress of its own (the
+    mirrored fluid stress is added in `forces`) and twice the one-sided fluid–wall stress on
+    fluid particles. ``image`` is `image_colour`.
     Returns ``(gradients[N, T', d], coefficients[N, T'])``; the first P columns are the
     fluid–fluid part.
     """
     P = model.n_phases
     real = channel_gradients[:, :P]
-    ff = real + channel_gradients[:, P : 2 * P] if model.contact_line == "image" else real
+    ff = real + channel_gradients[:, P : 2 * P] if model.contact_line != "none" else real
     row = params.sigma[particles.phase]  # [N, P+1]: σ^{k,·} for fluid, σ^{w,·} for walls
     if not model.walls:
         return ff, row[:, :P]
@@ -80,7 +118,6 @@ def stress_coefficients(channel_gradients, particles: Particles, image, params: 
         # mirror images): σ^{kw} S(2 ∇C^{kw}) = 2 σ^{kw} S(∇C^{kw}).
         coeff_real, coeff_wall = jnp.zeros_like(coeff_real), 2.0 * coeff_wall
     if model.wall_stress == "B":
-        image_row = jnp.where((image >= 0)[:, None], params.sigma[jnp.clip(image, 0, P - 1), :P], 0.0)
-        coeff_ff = coeff_ff + jnp.where(fluid, 0.0, image_row)
+        coeff_ff = coeff_ff + image @ params.sigma[:P, :P]  # image is zero on fluid rows
     return (jnp.concatenate([ff, real, wall_grad], 1),
             jnp.concatenate([coeff_ff, coeff_real, coeff_wall], 1))

@@ -64,10 +64,8 @@ def acceleration(position, velocity, nbrs, particles: Particles, params: Params,
     eye = jnp.eye(model.dim, dtype=position.dtype)
     stress = -pressure[:, None, None] * eye
     if model.surface_tension:
-        image = particles.phase
-        if model.contact_line == "image":
-            image = contact_line.image_phase(pairs, particles, model.cutoff + 0.5 * model.skin * model.dx)
-        colour = contact_line.colour_channels(particles, image, model).astype(position.dtype)
+        image = contact_line.image_colour(pairs, particles, model, position.dtype)
+        colour = contact_line.colour_channels(particles, image, model)
         grads = surface.colour_gradient(pairs, volume, colour)
         g, c = contact_line.stress_coefficients(grads, particles, image, params, model)
         eps, P = 1e-8 / model.h, model.n_phases

@@ -70,7 +70,7 @@ def check_kwargs(builder: str, given: dict, allowed):
 def assemble(*, name: str, kwargs: dict, position, phase, is_wall, domain: Domain, dx: float,
              h_factor: float, rho0, eta, sigma: np.ndarray, gravity, length: float,
              height: float = 0.0, u_max: float | None = None, delta: float = 0.01,
-             chi_factor: float = 2.0, chi: float | None = None, sound_speed: float | None = None,
+             chi_factor: float = 4.0, chi: float | None = None, sound_speed: float | None = None,
              dt: float | None = None, dt_factor: float = 1.0, dtype: str = "float64",
              contact_line: str = "none", wall_stress: str = "B", no_slip: bool = True,
              info: dict | None = None, allow_unstable_dt: bool | None = None) -> Scene:

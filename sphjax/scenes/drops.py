@@ -10,7 +10,7 @@ from ..model import DTYPES
 from .base import assemble, check_kwargs, lattice, require_positive, require_range, sigma_matrix
 
 _COMMON = dict(dx=None, sigma=1.0, rho_drop=1.0, rho_ambient=1.0, eta_drop=0.1, eta_ambient=0.1,
-               h_factor=1.0, dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=2.0,
+               h_factor=1.0, dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0,
                sound_speed=None, delta=0.01, allow_unstable_dt=False)
 
 
@@ -48,7 +48,7 @@ def periodic_drop(**kwargs):
 
     radius=0.25, box=1.0, dx=1/40, sigma=1 (σ¹²), rho_drop=1, rho_ambient=1, eta_drop=0.1,
     eta_ambient=0.1, h_factor=1 (h/Δx), dtype="float64", dt=None (from the criteria),
-    dt_factor=1, chi=None / chi_factor=2 (background pressure rule), sound_speed=None, delta=0.01,
+    dt_factor=1, chi=None / chi_factor=4 (background pressure rule), sound_speed=None, delta=0.01,
     allow_unstable_dt=False (True: accept a dt above the stable time step ``info["dt_stable"]``).
     ``info["radius_discrete"]`` is the radius of a circle with the drop's lattice area.
     """

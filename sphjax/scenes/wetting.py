@@ -32,8 +32,8 @@ START_SHAPES = ("rectangle", "tall", "flat")
 # Keywords shared by the two drop builders (values are the sessile-drop defaults).
 _DROP_COMMON = dict(sigma_12=1.0, sigma_1w=0.0, sigma_2w=0.0, dx=1 / 30, h_factor=1.0,
                     rho_drop=1.0, rho_ambient=1.0, eta_drop=0.1, eta_ambient=0.1,
-                    contact_line="image", wall_stress="B", no_slip=True, dtype="float64",
-                    dt=None, dt_factor=1.0, chi=None, chi_factor=2.0, sound_speed=None, delta=0.01)
+                    contact_line="smooth_image", wall_stress="B", no_slip=True, dtype="float64",
+                    dt=None, dt_factor=1.0, chi=None, chi_factor=4.0, sound_speed=None, delta=0.01)
 
 
 # ----------------------------------------------------------------------------- geometry helpers
@@ -164,10 +164,13 @@ def sessile_drop(**kwargs):
                               |sigma_2w − sigma_1w| < sigma_12; Young: cos θ = (σ²ʷ − σ¹ʷ)/σ¹²);
       dx=1/30, h_factor=1.0   spacing and h/dx (walls have ceil(3 h_factor) rows);
       rho_drop=1.0, rho_ambient=1.0, eta_drop=0.1, eta_ambient=0.1;
-      contact_line="image"    "image" (Adami, Hu & Adams) or "none" (original Hu & Adams);
+      contact_line="smooth_image"   the wall particles' colour is the mean colour of their
+                              fluid neighbours (continuous: least pinning, usable gradients);
+                              "image" is the paper's (the phase of the nearest fluid particle),
+                              "none" the original Hu & Adams method (experiments/README.md);
       wall_stress="B"         "0", "A" or "B" (METHOD.md §7.2);
       no_slip=True            no-slip (True) or free-slip walls;
-      dtype="float64", dt=None (from the criteria), dt_factor=1.0, chi=None, chi_factor=2.0,
+      dtype="float64", dt=None (from the criteria), dt_factor=1.0, chi=None, chi_factor=4.0,
       sound_speed=None, delta=0.01 (admissible density variation for the sound speed).
 
     ``info``: "wall_y" (0.0), "lid_y" (box_height, the top wall's surface; `sphjax.failures` flags
@@ -231,8 +234,8 @@ def spreading_drop(**kwargs):
       box_width=8.0, box_height=2.0   the channel (periodic in x, walls at y = 0 and y = box_height);
       rho_drop=1.0, rho_ambient=0.1   (rho_drop > rho_ambient is required when eotvos > 0);
       sigma_12=1.0, sigma_1w=1.0, sigma_2w=1.0   (θ = 90°, as in the paper);
-      dx=1/30, h_factor=1.0, eta_drop=0.1, eta_ambient=0.1, contact_line="image", wall_stress="B",
-      no_slip=True, dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=2.0,
+      dx=1/30, h_factor=1.0, eta_drop=0.1, eta_ambient=0.1, contact_line="smooth_image", wall_stress="B",
+      no_slip=True, dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0,
       sound_speed=None, delta=0.01 — as in `sessile_drop`.
 
     The hydrostatic criteria (sound speed, χ) use the height box_height.
@@ -327,7 +330,7 @@ def hydrostatic_column(**kwargs):
       g=1.0            gravity (0, −g) (>= 0);
       rho=1.0, eta=0.1 density and viscosity of the single phase;
       dx=1/20, h_factor=1.0, no_slip=True, dtype="float64", dt=None, dt_factor=1.0,
-      chi=None (rule: ρ g H), chi_factor=2.0, sound_speed=None, delta=0.01;
+      chi=None (rule: ρ g H), chi_factor=4.0, sound_speed=None, delta=0.01;
       start="hydrostatic"   fluid rows placed at the heights of the hydrostatic balance of the Tait
                             EOS (`_hydrostatic_profile`, density varying by ≈ ρgH/(γ p0) ≈ δ over
                             the column), wall particles on the lattice with the pressure of the
@@ -346,7 +349,7 @@ def hydrostatic_column(**kwargs):
     start uses), "t_end" (1.0).
     """
     allowed = dict(depth=1.0, box_width=0.5, g=1.0, rho=1.0, eta=0.1, dx=1 / 20, h_factor=1.0, no_slip=True,
-                   dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=2.0, sound_speed=None,
+                   dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0, sound_speed=None,
                    delta=0.01, start="hydrostatic")
     check_kwargs("hydrostatic_column", kwargs, allowed)
     kw = dict(allowed, **kwargs)
