@@ -2,7 +2,8 @@
 
 For each size and precision a fresh subprocess builds the scene, compiles the jitted chunk of K
 steps that `sphjax.simulate` runs (`simulate.compiled_chunk`: velocity Verlet, neighbour update,
-density, wall extrapolation, image contact-line condition, CSS surface stress, forces, and the
+density, wall extrapolation, the contact-line condition (the scenes' default, the smooth image
+colour), CSS surface stress, forces, and the
 per-step failure checks), runs it once to warm up, then times `--repeats` further chunks and
 keeps the fastest (best-of-N: the least disturbed by other processes). Reported per case:
 time per step, particle-steps per second, compile time, neighbour rebuilds seen, list capacity
@@ -10,7 +11,7 @@ K, and the peak resident memory of that subprocess (resource.getrusage, so one s
 inherits another's memory). The fitted exponent p of t_step ∝ N^p over 16k–256k particles goes
 into the JSON and onto the log-log chart.
 
-Scenes: "sessile" (default; the full step: walls, image contact-line condition, CSS stress;
+Scenes: "sessile" (default; the full step: walls, contact-line condition, CSS stress;
 sessile_drop on its 3 × 1.5 channel with Δx chosen for N) and "periodic" (periodic_drop, no
 walls, Δx = 1/√N). The lattice start is at rest, so few rebuilds happen inside the timed chunks:
 bench_terms.py measures the rebuild cost and how often a real run rebuilds.

@@ -365,7 +365,7 @@ def main():
     ap.add_argument("--fd-steps", type=float, nargs="+", default=[1e-3, 0.05])
     ap.add_argument("--targets", type=float, nargs="+", default=[60.0, 120.0])
     ap.add_argument("--deltas", type=float, nargs="+", default=[0.05, 0.1, 0.2])
-    ap.add_argument("--memory-steps", type=int, nargs="+", default=[10000])
+    ap.add_argument("--memory-steps", type=int, nargs="*", default=[10000], help="none: skip the compiled-memory part")
     ap.add_argument("--time-steps", type=int, default=200)
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--tag", default="", help="suffix of the output files (e.g. _E)")

@@ -23,30 +23,36 @@ variant B, θ = 90°, Young: dθ/dσ¹ʷ = 57.3 °/σ):
 * the angle after a finite change of σ is a staircase (steps of ~9° at Δx = 1/15, reached after
   2.5–5 time units); the slope of the staircase over ±0.2 in σ is 54–55 °/σ (−4 to −6 %).
 
-Two ways of measuring it; the default depends on the contact-line treatment (`default_method`):
+Two ways of measuring it.
 
-``method="window"`` (the default with ``contact_line="smooth_image"``, the scenes' default):
+``method="equilibrium"`` (the default):
 
 1. equilibrate: run from the scene's state to ``t_end − window`` with the scene's σ, no
    derivative (a plain jitted rollout);
-2. measured window: from that state run ``window`` time units, the angle averaged over the last
-   ``average`` fraction, differentiated (the state entering the window held fixed,
-   `stop_gradient`; the window optionally damped) in forward mode (``jax.jacfwd``: one tangent
-   per parameter, no tape) or reverse mode (``jax.jacrev`` through the checkpointed chunks of
-   `sphjax.rollout`: memory ~ chunks + chunk length carries).
+2. measured window: from that state run ``window`` time units for a small batch of
+   coefficients around σ (one vmapped batch, `rollout.batched_step`), each member's angle
+   averaged over the last ``average`` fraction of the window;
+3. the least-squares slope of those angles against σ (a smoothed central difference).
 
-With the smooth image colour the wall's colour, and with it the contact line, moves
-continuously with the particles, so this derivative is the linear response of the equilibrium:
-59.1 °/σ (dθ/dσ¹ʷ) and −62.7 °/σ (dθ/dσ²ʷ) against Young's ±57.3 at 90° (Δx = 1/15, 6-unit
-window; experiments/README.md, issue 4). It is exactly the derivative of a well-defined
-procedure (checked against `finite_difference`).
+``method="window"``: step 2 for the scene's σ only, differentiated (the state entering the
+window held fixed, `stop_gradient`; the window optionally damped) in forward mode
+(``jax.jacfwd``: one tangent per parameter, no tape) or reverse mode (``jax.jacrev`` through
+the checkpointed chunks of `sphjax.rollout`: memory ~ chunks + chunk length carries). It is
+exactly the derivative of a well-defined procedure (forward = reverse = `finite_difference`
+with a small step, to 1e-3). Whether that is the equilibrium sensitivity depends on the wall
+treatment and on the state entering the window:
 
-``method="equilibrium"`` (the default with the paper's nearest-neighbour ``contact_line="image"``):
-step 2 for a small batch of coefficients around σ (one vmapped batch, `rollout.batched_step`),
-and the least-squares slope of those angles against σ (a smoothed central difference). The
-nearest-neighbour image phase is a discrete choice, so its contact line moves in whole particle
-spacings: its exact derivative is the pinned response (13–15 °/σ for Young's 57.3) and only a
-finite stencil wider than one step of the staircase (δ = 0.2) sees the equilibrium slope.
+* with the paper's nearest-neighbour image phase (``contact_line="image"``) the wall colour
+  is a discrete choice, the contact line moves in whole particle spacings, and the exact
+  derivative is the response of a *pinned* contact line (13–15 °/σ for Young's 57.3);
+* with the smooth image colour (the scenes' default) the contact line moves continuously and
+  the derivative sees it: 59.1 °/σ for Young's 57.3 at σ¹ʷ = σ²ʷ = 0 (Δx = 1/15); but from a
+  drop still relaxing into the window (σ¹ʷ = σ²ʷ = 1, angle rising from 83.6° at the window's
+  start) it gave 103 °/σ, where the stencil gave 64 (notebooks/calibration.ipynb).
+
+So the stencil, which measures the slope of the angle the window reaches over a finite range
+of σ, stays the default: it is the more robust estimate of the equilibrium slope (+12 % on
+that case), and the only one for the image phase.
 
 Both are valid only when the state entering the window is equilibrated (kinetic energy decayed)
 and the window is long enough for the drop to re-settle: check by comparing two window lengths
@@ -71,19 +77,13 @@ from .drop_shape import contact_angle
 from .integrate import initial_state
 from .model import Params, Scene, State
 
-__all__ = ["sensitivity", "calibrate", "finite_difference", "measure", "default_method", "Calibration", "DEFAULTS"]
+__all__ = ["sensitivity", "calibrate", "finite_difference", "measure", "Calibration", "DEFAULTS"]
 
 # Defaults of the window method (time units of the scene; see the module docstring).
 DEFAULTS = {"window": 6.0, "average": 0.25, "damping": 0.0, "delta": 0.2, "points": 5}
 MODES = ("forward", "reverse")
 METHODS = ("equilibrium", "window", "raw")
 
-
-def default_method(scene: Scene) -> str:
-    """"window" (autodiff) where the contact line moves continuously (``contact_line`` "smooth_image"
-    or "none"), "equilibrium" (the finite stencil) for the nearest-neighbour "image" phase, whose
-    exact derivative is the pinned response (module docstring)."""
-    return "equilibrium" if scene.model.contact_line == "image" else "window"
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -343,7 +343,7 @@ def _equilibrium_sensitivity(scene, names, values, state0, plan: _Plan, obs: _Ob
 
 
 def sensitivity(scene: Scene, t_end: float, wrt: str | Sequence[str] = ("sigma_1w", "sigma_2w"),
-                mode: str = "forward", *, method: str | None = None, window: float | None = None,
+                mode: str = "forward", *, method: str = "equilibrium", window: float | None = None,
                 average: float | None = None, damping: float | None = None, delta: float | None = None,
                 points: int | None = None, state: State | None = None, observable: Callable = contact_angle,
                 chunk: int | None = None, return_state: bool = False, return_info: bool = False):
@@ -354,11 +354,10 @@ def sensitivity(scene: Scene, t_end: float, wrt: str | Sequence[str] = ("sigma_1
     t_end       the end of the measured window (absolute time). The run is equilibrated without
                 derivatives up to ``t_end − window``; the window starts from that state.
     wrt         a named σ entry or several (``"sigma_1w"``, ``("sigma_1w", "sigma_2w")``, ...).
-    method      None (default): `default_method` — "window" for the smooth image colour (and
-                "none"), "equilibrium" for the nearest-neighbour "image" phase.
+    method      "equilibrium" (default): the stencil below; "window" or "raw": autodiff.
                 "window": autodiff through the measured window (``mode`` forward or reverse): the
-                exact derivative of the window procedure; with a continuously moving contact line
-                it is the equilibrium sensitivity.
+                exact derivative of the window procedure; with the smooth image colour and an
+                equilibrated state it approaches the equilibrium sensitivity (module docstring).
                 "equilibrium": the window is run for a batch of coefficients, the centre and σ +
                 ``points`` − 1 offsets in [−δ, δ] per name (default δ = 0.2, points = 5: offsets
                 ±0.1, ±0.2; one vmapped batch), and the least-squares slope of the window-averaged
@@ -391,7 +390,6 @@ def sensitivity(scene: Scene, t_end: float, wrt: str | Sequence[str] = ("sigma_1
     _check_names(names, scene.params)
     if mode not in MODES:
         raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
-    method = default_method(scene) if method is None else method
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     average = DEFAULTS["average"] if average is None else float(average)
@@ -542,7 +540,7 @@ def measure(scene: Scene, t_end: float, *, window: float | None = None, average:
 
 def calibrate(scene: Scene, target_angle: float, wrt: str = "sigma_1w", steps: int = 15, *,
               learning_rate: float = 1.0, optimizer=None, preconditioner: str | None = "gauss-newton",
-              slope: str = "secant", method: str | None = None, mode: str = "forward",
+              slope: str = "secant", method: str = "equilibrium", mode: str = "forward",
               t_equilibrate: float = 6.0, t_relax: float = 0.0, window: float | None = None,
               average: float | None = None, damping: float | None = None, delta: float | None = None,
               tol: float = 0.25, max_step: float = 0.25, observable: Callable = contact_angle,
@@ -557,8 +555,8 @@ def calibrate(scene: Scene, target_angle: float, wrt: str = "sigma_1w", steps: i
       warm-start from the previous step's final state, relax for ``t_relax`` (default 0: the
       window itself is long enough, only its last ``average`` fraction is measured) with the new
       σ and run their measured window (each step costs ``t_relax + window``, not a full run);
-    * the slope dθ/dσ: at the first step from `sensitivity` (``method``, default
-      `default_method`); then ``slope="secant"`` (default) updates it from the last two
+    * the slope dθ/dσ: at the first step from `sensitivity` (``method``, default the
+      equilibrium stencil); then ``slope="secant"`` (default) updates it from the last two
       iterates (quasi-Newton: no derivative run per step), ``slope="sensitivity"`` recomputes
       it with `sensitivity` at every step;
     * ``preconditioner="gauss-newton"`` (default) gives optax the Gauss–Newton direction

@@ -93,11 +93,6 @@ def test_calibrate_loop_reaches_target(scene, monkeypatch):
     assert np.all(np.diff(fit.history["time"]) > 0)  # warm starts: time goes on
 
 
-def test_default_method_follows_the_contact_line_treatment(scene):
-    assert sens.default_method(scene) == "window"  # the smooth image colour
-    assert sens.default_method(sphjax.scenes.sessile_drop(dx=1 / 20, contact_line="image")) == "equilibrium"
-
-
 def test_stencil_slope_is_least_squares():
     rows, which = sens._stencil(("sigma_1w", "sigma_2w"), [0.5, 0.5], 0.2, 5)
     assert rows.shape == (9, 2)  # centre + 4 offsets per name
