@@ -1,11 +1,13 @@
 """Accuracy against cost: error of the static contact angle and of the Laplace jump against the
-wall-clock time of the run, for several resolutions, float32/float64, image/original method.
+wall-clock time of the run, for several resolutions, float32/float64, and the contact-line
+treatments (smooth image colour, the paper's image phase, the original method).
 
 Problems
-  angle    sessile_drop at θ_Y = 90° (σ¹ʷ = σ²ʷ = 0, σ¹² = 1; --angles 120 adds σ¹ʷ = 1, σ²ʷ = 0.5),
-           rectangle start, run to t_end = 5 (the paper's snapshot time); error = |θ − θ_Y| with θ
-           (circle fit, `observables.contact_angle`) averaged over the last 20 % of the records.
-           Methods: contact_line="image" (Adami, Hu & Adams) and "none" (original Hu & Adams).
+  angle    sessile_drop at θ_Y = 120° (σ¹ʷ = 1, σ²ʷ = 0.5, σ¹² = 1; --angles 90 for σ¹ʷ = σ²ʷ = 0),
+           rectangle start, run to t_end = 8; error = |θ − θ_Y| with θ (circle fit,
+           `observables.contact_angle`) averaged over the last 20 % of the records. Methods:
+           contact_line="smooth_image" (the default), "image" (Adami, Hu & Adams), "none"
+           (original Hu & Adams).
   laplace  periodic_drop (R = 0.25, σ = 1, h = 1.3 Δx as in the validation test), t_end = 1;
            error = |Δp − σ/R|/(σ/R) with R the lattice radius and Δp averaged over the second half.
 
@@ -14,7 +16,7 @@ for); the process CPU time is recorded too, because on a shared machine it is th
 measure. Each case is a fresh scene; results are appended to the JSON as they finish, so a
 partial run is usable, and --plot redraws the chart from the JSON.
 
-    python experiments/accuracy_vs_cost.py                       # default subset (~30 min quiet)
+    python experiments/accuracy_vs_cost.py --fresh --dtypes float64 --laplace-dx 20 30 40 50   # the committed chart (~15 min)
     python experiments/accuracy_vs_cost.py --angle-dx 10 20 30 40 50 --laplace-dx 20 30 40 50
     python experiments/accuracy_vs_cost.py --plot                # redraw from the JSON
 """
@@ -193,10 +195,10 @@ def main():
     ap.add_argument("--angle-dx", type=int, nargs="*", default=[10, 16, 20, 30], help="1/Δx of the sessile drops "
                     "(box 3 × 1.5: 1.5/Δx must be whole)")
     ap.add_argument("--laplace-dx", type=int, nargs="*", default=[16, 20, 30, 40, 50])
-    ap.add_argument("--angles", type=int, nargs="+", default=[90], choices=sorted(WALL_TENSIONS))
+    ap.add_argument("--angles", type=int, nargs="+", default=[120], choices=sorted(WALL_TENSIONS))
     ap.add_argument("--dtypes", nargs="+", default=["float64", "float32"])
-    ap.add_argument("--methods", nargs="+", default=["image", "none"])
-    ap.add_argument("--angle-t-end", type=float, default=5.0)
+    ap.add_argument("--methods", nargs="+", default=["smooth_image", "image", "none"])
+    ap.add_argument("--angle-t-end", type=float, default=8.0)
     ap.add_argument("--laplace-t-end", type=float, default=1.0)
     ap.add_argument("--fresh", action="store_true", help="start a new JSON instead of adding to it")
     ap.add_argument("--plot", action="store_true", help="only redraw the chart and table from the JSON")
