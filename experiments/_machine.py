@@ -64,3 +64,14 @@ def max_rss_mb() -> float:
 def pin_to_one_core():
     """Restrict this process to one CPU (call before importing jax: XLA sizes its pool then)."""
     os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+
+
+def write_results(path, data: dict):
+    """Record the load average at the end in ``data`` and write it as JSON to ``path``."""
+    import json
+    import pathlib
+    data["load_average_end"] = list(os.getloadavg())
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(data, indent=1))
+    print(f"wrote {path}")

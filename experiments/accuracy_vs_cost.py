@@ -45,11 +45,19 @@ def _key(c: dict) -> tuple:
     return (c["problem"], c.get("angle_young"), c["inv_dx"], c["dtype"], c["method"])
 
 
-def _allow_rounding(scene) -> bool:
-    """float32 stores dt rounded to nearest: it may lie above info["dt_stable"] by < 1e-7
-    relative, which simulate's dt check (tolerance 1e-9) rejects. Accept exactly that case."""
-    stable = scene.info.get("dt_stable")
-    return stable is not None and float(scene.params.dt) <= float(stable) * (1 + 1e-6)
+def _timed_run(scene, t_end: float, case: dict, n_records: int, **kwargs):
+    """`sphjax.simulate` with its wall and CPU time, steps and rebuilds written into ``case``;
+    returns (result, failure message or None) — a failed run keeps what it computed."""
+    import sphjax
+    wall0, cpu0 = time.perf_counter(), cpu_seconds()
+    failed = None
+    try:
+        result = sphjax.simulate(scene, t_end, n_records=n_records, progress=False, **kwargs)
+    except sphjax.SimulationError as err:
+        result, failed = err.result, f"{err.cause} at t = {err.time:.4g}"
+    case.update(wall_s=time.perf_counter() - wall0, cpu_s=cpu_seconds() - cpu0, failed=failed,
+                steps=int(result.stats["steps"]), rebuilds=int(result.stats["rebuilds"]))
+    return result, failed
 
 
 def run_angle(inv_dx: int, dtype: str, method: str, angle: int, t_end: float) -> dict:
@@ -59,15 +67,7 @@ def run_angle(inv_dx: int, dtype: str, method: str, angle: int, t_end: float) ->
                                        contact_line=method)
     case = {"problem": "angle", "angle_young": angle, "inv_dx": inv_dx, "dtype": dtype, "method": method,
             "n_particles": scene.particles.n, "t_end": t_end}
-    wall0, cpu0 = time.perf_counter(), cpu_seconds()
-    failed = None
-    try:
-        result = sphjax.simulate(scene, t_end, n_records=50, progress=False,
-                                 allow_unstable_dt=_allow_rounding(scene))
-    except sphjax.SimulationError as err:
-        result, failed = err.result, f"{err.cause} at t = {err.time:.4g}"
-    case.update(wall_s=time.perf_counter() - wall0, cpu_s=cpu_seconds() - cpu0, failed=failed,
-                steps=int(result.stats["steps"]), rebuilds=int(result.stats["rebuilds"]))
+    result, failed = _timed_run(scene, t_end, case, n_records=50)
     h = result.history
     late = h["t"] >= 0.8 * t_end
     if failed or not late.any():
@@ -85,16 +85,7 @@ def run_laplace(inv_dx: int, dtype: str, t_end: float) -> dict:
     scene = sphjax.scenes.periodic_drop(radius=0.25, dx=1.0 / inv_dx, h_factor=1.3, dtype=dtype)
     case = {"problem": "laplace", "angle_young": None, "inv_dx": inv_dx, "dtype": dtype, "method": "-",
             "n_particles": scene.particles.n, "t_end": t_end}
-    wall0, cpu0 = time.perf_counter(), cpu_seconds()
-    failed = None
-    try:
-        result = sphjax.simulate(scene, t_end, n_records=20, progress=False,
-                                 observables={"dp": observables.laplace_jump},
-                                 allow_unstable_dt=_allow_rounding(scene))
-    except sphjax.SimulationError as err:
-        result, failed = err.result, f"{err.cause} at t = {err.time:.4g}"
-    case.update(wall_s=time.perf_counter() - wall0, cpu_s=cpu_seconds() - cpu0, failed=failed,
-                steps=int(result.stats["steps"]), rebuilds=int(result.stats["rebuilds"]))
+    result, failed = _timed_run(scene, t_end, case, n_records=20, observables={"dp": observables.laplace_jump})
     h = result.history
     late = h["t"] >= 0.5 * t_end
     if failed or not late.any():

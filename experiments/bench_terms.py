@@ -24,15 +24,13 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import importlib
-import json
-import os
 import pathlib
 import sys
 import time
 
 HERE = pathlib.Path(__file__).parent
 sys.path.insert(0, str(HERE))
-from _machine import machine_info, proc_times  # noqa: E402
+from _machine import machine_info, proc_times, write_results  # noqa: E402
 
 RESULTS = HERE / "results"
 
@@ -268,10 +266,7 @@ def main():
                                 "random order = the same particles shuffled (what a well-mixed long run "
                                 "without re-sorting would approach)")
     print("\nlocality (per step, ms):", data["locality"])
-    data["load_average_end"] = list(os.getloadavg())
-    RESULTS.mkdir(exist_ok=True)
-    pathlib.Path(args.out).write_text(json.dumps(data, indent=1))
-    print(f"wrote {args.out}")
+    write_results(args.out, data)
 
 
 if __name__ == "__main__":

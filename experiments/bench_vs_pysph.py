@@ -37,7 +37,7 @@ import time
 
 HERE = pathlib.Path(__file__).parent
 sys.path.insert(0, str(HERE))
-from _machine import machine_info, max_rss_mb, pin_to_one_core  # noqa: E402
+from _machine import machine_info, max_rss_mb, pin_to_one_core, write_results  # noqa: E402
 
 RESULTS = HERE / "results"
 DEFAULT_VENV = pathlib.Path.home() / ".cache" / "sphjax-pysph-venv"
@@ -208,10 +208,7 @@ def main():
         r["speedup_vs_pysph"] = ref / r["s_per_step"]
         print(f"  h={r['h_over_dx']}Δx {r['dtype']} {'1 core   ' if r['threads'] == 1 else 'all cores'}: "
               f"{r['speedup_vs_pysph']:.2f}×")
-    data["load_average_end"] = list(os.getloadavg())
-    RESULTS.mkdir(exist_ok=True)
-    pathlib.Path(args.out).write_text(json.dumps(data, indent=1))
-    print(f"wrote {args.out}")
+    write_results(args.out, data)
 
 
 if __name__ == "__main__":

@@ -58,6 +58,12 @@ def young_rate(s12, s1w, s2w):
 TAG = ""
 
 
+def central_difference_sigma_1w(value, sig, eps):
+    """(value(σ¹ʷ + ε) − value(σ¹ʷ − ε)) / 2ε of a jitted ``value([σ¹ʷ, σ²ʷ])``, as a list."""
+    up, down = value(sig + jnp.array([eps, 0.0])), value(sig - jnp.array([eps, 0.0]))
+    return np.asarray((up - down) / (2 * eps)).tolist()
+
+
 def save(name, data):
     RESULTS.mkdir(exist_ok=True)
     path = RESULTS / f"gradient_{name}{TAG}.json"
@@ -98,8 +104,7 @@ def part_raw(args):
             "d_sigma_1w": J[:, 0].tolist(), "d_sigma_2w": J[:, 1].tolist(), "fd_sigma_1w": {}}
     save("raw", data)
     for eps in args.fd_steps:
-        up, down = value(sig + jnp.array([eps, 0.0])), value(sig - jnp.array([eps, 0.0]))
-        data["fd_sigma_1w"][str(eps)] = np.asarray((up - down) / (2 * eps)).tolist()
+        data["fd_sigma_1w"][str(eps)] = central_difference_sigma_1w(value, sig, eps)
         save("raw", data)
     plot_raw(data)
 
@@ -160,8 +165,7 @@ def part_window(args):
         data["runs"][str(damping)] = run
         save("window", data)
         for eps in args.fd_steps:
-            up, down = value(sig + jnp.array([eps, 0.0])), value(sig - jnp.array([eps, 0.0]))
-            run["fd_sigma_1w"][str(eps)] = np.asarray((up - down) / (2 * eps)).tolist()
+            run["fd_sigma_1w"][str(eps)] = central_difference_sigma_1w(value, sig, eps)
             save("window", data)
     plot_window(data)
 

@@ -185,33 +185,14 @@ def _plan(scene: Scene, t_start: float, t_end: float, window, average, damping, 
     return _Plan(n_eq, n_w, chunk or rollout.default_chunk(n_w), float(damping), float(average))
 
 
-def _window_fns(scene: Scene, names, plan: _Plan, observable: _Observable):
-    """Jitted ``value(values, state0, nbrs)``, ``jac_forward``, ``jac_reverse`` for the window."""
-    key = ("window", _scene_key(scene), names, plan.n_window, plan.chunk, plan.damping, plan.average,
-           id(observable.fn))
+def _rollout_fns(scene: Scene, names, plan: _Plan, observable: _Observable, method: str):
+    """Jitted ``value(values, state0, nbrs, params)``, ``forward``, ``reverse`` (`jax.jacfwd` /
+    `jax.jacrev`) of the window-averaged observable after ``plan.n_window`` steps.
 
-    def build():
-        roll = rollout.make_rollout(scene.model, plan.n_window, plan.chunk, plan.damping, observe=observable,
-                                    checkpoint=True)
-
-        def f(values, state0, nbrs, params):
-            state0 = jax.lax.stop_gradient(state0)
-            st, nb, aux = roll(state0, nbrs, scene.particles, _with(params, names, values))
-            value = _window_average(aux["observed"], plan.average)
-            return value, (value, st, aux)
-
-        fwd = jax.jit(jax.jacfwd(f, has_aux=True))
-        rev = jax.jit(jax.jacrev(f, has_aux=True))
-        val = jax.jit(lambda v, s, n, p: f(v, s, n, p)[1])
-        return {"value": val, "forward": fwd, "reverse": rev, "scene": scene, "observable": observable}
-
-    return _cached(key, build)
-
-
-def _raw_fns(scene: Scene, names, plan: _Plan, observable: _Observable):
-    """Like `_window_fns` but the state entering the rollout is the scene's initial state, whose
-    accelerations are recomputed from the perturbed coefficients (the whole run is differentiated)."""
-    key = ("raw", _scene_key(scene), names, plan.n_window, plan.chunk, plan.damping, plan.average,
+    method "window": the entering state is held fixed (`stop_gradient`, an equilibrated state);
+    "raw": it is the scene's initial state, whose accelerations are recomputed from the perturbed
+    coefficients (the whole run is differentiated)."""
+    key = (method, _scene_key(scene), names, plan.n_window, plan.chunk, plan.damping, plan.average,
            id(observable.fn))
 
     def build():
@@ -220,8 +201,11 @@ def _raw_fns(scene: Scene, names, plan: _Plan, observable: _Observable):
 
         def f(values, state0, nbrs, params):
             p = _with(params, names, values)
-            st0 = initial_state(state0, nbrs, scene.particles, p, scene.model)
-            st, nb, aux = roll(st0, nbrs, scene.particles, p)
+            if method == "raw":
+                state0 = initial_state(state0, nbrs, scene.particles, p, scene.model)
+            else:
+                state0 = jax.lax.stop_gradient(state0)
+            st, nb, aux = roll(state0, nbrs, scene.particles, p)
             value = _window_average(aux["observed"], plan.average)
             return value, (value, st, aux)
 
@@ -413,19 +397,14 @@ def sensitivity(scene: Scene, t_end: float, wrt: str | Sequence[str] = ("sigma_1
     params = scene.params
     values = jnp.asarray([params.__getattr__(n) for n in names], dtype=params.sigma.dtype)
     info = {"method": method, "t_window_start": None}
-    if method == "raw":
-        fns = _raw_fns(scene, names, plan, obs)
-        state0 = start
-    else:
-        state0 = _equilibrate(scene, params, state, plan.n_eq)
+    state0 = start if method == "raw" else _equilibrate(scene, params, state, plan.n_eq)
     info["t_window_start"] = float(state0.time)
     if method == "equilibrium":
         value, grads, final, extra = _equilibrium_sensitivity(scene, names, values, state0, plan, obs, delta,
                                                               points)
         info.update(extra, delta=delta)
     else:
-        if method == "window":
-            fns = _window_fns(scene, names, plan, obs)
+        fns = _rollout_fns(scene, names, plan, obs, method)
         jac, (value, final, aux) = _evaluate(fns, mode, values, state0, scene, params)
         jac = np.asarray(jac)
         if not np.all(np.isfinite(jac)) or not np.isfinite(float(value)):
@@ -475,10 +454,8 @@ def finite_difference(scene: Scene, t_end: float, wrt: str | Sequence[str] = ("s
     obs = _observable_for(observable, scene)
     params = scene.params
     values = jnp.asarray([params.__getattr__(n) for n in names], dtype=params.sigma.dtype)
-    if method == "raw":
-        fns, state0 = _raw_fns(scene, names, plan, obs), start
-    else:
-        fns, state0 = _window_fns(scene, names, plan, obs), _equilibrate(scene, params, state, plan.n_eq)
+    fns = _rollout_fns(scene, names, plan, obs, method)
+    state0 = start if method == "raw" else _equilibrate(scene, params, state, plan.n_eq)
     centre = float(_evaluate(fns, "value", values, state0, scene, params)[0])
     grads = {}
     for i, n in enumerate(names):
@@ -532,7 +509,7 @@ def measure(scene: Scene, t_end: float, *, window: float | None = None, average:
     obs = _observable_for(observable, scene)
     names = ("sigma_12",)
     values = jnp.asarray([scene.params.sigma_12], dtype=scene.params.sigma.dtype)
-    fns = _window_fns(scene, names, plan, obs)
+    fns = _rollout_fns(scene, names, plan, obs, "window")
     state0 = _equilibrate(scene, scene.params, state, plan.n_eq)
     value, final, _ = _evaluate(fns, "value", values, state0, scene, scene.params)
     return float(value), final
