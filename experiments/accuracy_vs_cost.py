@@ -64,7 +64,7 @@ def run_angle(inv_dx: int, dtype: str, method: str, angle: int, t_end: float) ->
     import sphjax
     s1w, s2w = WALL_TENSIONS[angle]
     scene = sphjax.scenes.sessile_drop(dx=1.0 / inv_dx, sigma_1w=s1w, sigma_2w=s2w, dtype=dtype,
-                                       contact_line=method)
+                                       contact_line=method, box_width=3.0, box_height=1.5)
     case = {"problem": "angle", "angle_young": angle, "inv_dx": inv_dx, "dtype": dtype, "method": method,
             "n_particles": scene.particles.n, "t_end": t_end}
     result, failed = _timed_run(scene, t_end, case, n_records=50)

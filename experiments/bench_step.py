@@ -49,7 +49,7 @@ def build_scene(kind: str, n_target: int, dtype: str):
     import sphjax
     if kind == "sessile":  # 3 × 1.5 fluid channel + 6 wall rows; 1.5/Δx must be whole: even 1/Δx
         inv = max(10, 2 * round(math.sqrt(n_target / 4.5) / 2))
-        return sphjax.scenes.sessile_drop(dx=1.0 / inv, dtype=dtype), inv
+        return sphjax.scenes.sessile_drop(dx=1.0 / inv, dtype=dtype, box_width=3.0, box_height=1.5), inv
     if kind == "periodic":
         inv = max(16, round(math.sqrt(n_target)))
         return sphjax.scenes.periodic_drop(dx=1.0 / inv, dtype=dtype), inv

@@ -44,7 +44,7 @@ def machine() -> str:
 
 
 def scene_for(args, **kw):
-    box = dict(box_width=2.0, box_height=1.0) if args.inv_dx <= 20 else {}
+    box = dict(box_width=2.0, box_height=1.0) if args.inv_dx <= 20 else dict(box_width=3.0, box_height=1.5)
     return sphjax.scenes.sessile_drop(dx=1.0 / args.inv_dx, sigma_1w=args.s1w, sigma_2w=args.s2w,
                                       wall_stress=args.variant, **box, **kw)
 

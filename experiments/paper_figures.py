@@ -31,9 +31,18 @@ def _machine() -> dict:
     return {"machine": platform.platform(), "processor": platform.processor(), "versions": io.versions()}
 
 
+PAPER_BOX = dict(box_width=3.0, box_height=1.5)  # the committed Fig. 3–6 runs (scene default: 2 × 1)
+TAG = ""  # --tag: a suffix of every output file name (runs at other settings keep the committed ones)
+
+
+def _out(name: str):
+    stem, _, ext = name.rpartition(".")
+    return RESULTS / f"{stem}{TAG}.{ext}"
+
+
 def _save(fig, name):
     RESULTS.mkdir(exist_ok=True)
-    fig.savefig(RESULTS / name, dpi=110, bbox_inches="tight")
+    fig.savefig(_out(name), dpi=110, bbox_inches="tight")
 
 
 def _run(scene, t_end, n_records=60):
@@ -54,7 +63,7 @@ def fig345(args):
     dx = 1.0 / args.dx
     out, runs = {"dx": dx, "variant": args.variant, **_machine()}, {}
     for method, _ in METHODS:
-        scene = sphjax.scenes.sessile_drop(dx=dx, contact_line=method, wall_stress=args.variant)
+        scene = sphjax.scenes.sessile_drop(dx=dx, contact_line=method, wall_stress=args.variant, **PAPER_BOX)
         runs[method], wall = _run(scene, args.t_end)
         out[method] = {"wall_time_s": wall, "n_particles": scene.particles.n}
     area = runs["image"].scene.info["area"]
@@ -86,7 +95,7 @@ def fig345(args):
     ax.set_title(f"Fig. 5: θ = 90°, Δx = 1/{args.dx}; late KE ratio {out['ke_ratio_original_over_image']:.0f}× "
                  f"(image), {out['ke_ratio_original_over_smooth_image']:.0f}× (smooth)", fontsize=9)
     _save(fig, "paper_fig5_kinetic_energy.png")
-    (RESULTS / "paper_fig345.json").write_text(json.dumps(out, indent=1))
+    _out("paper_fig345.json").write_text(json.dumps(out, indent=1))
     print("late drop KE: " + ", ".join(f"{k} {out[k]['ke_drop_late']:.3e}" for k in ("none", "image", "smooth_image", "free"))
           + f"; ratios {out['ke_ratio_original_over_image']:.0f} (image), {out['ke_ratio_original_over_smooth_image']:.0f} (smooth)")
 
@@ -97,7 +106,7 @@ def fig6(args):
     out = {"dx": dx, "variant": args.variant, "contact_line": args.contact_line, **_machine(), "cases": []}
     fig = Figure(figsize=(12, 4.2))
     for ax, (s1w, s2w) in zip(fig.subplots(1, 2), ((0.5, 1.0), (1.0, 0.5))):
-        scene = sphjax.scenes.sessile_drop(dx=dx, sigma_1w=s1w, sigma_2w=s2w, wall_stress=args.variant,
+        scene = sphjax.scenes.sessile_drop(dx=dx, sigma_1w=s1w, sigma_2w=s2w, wall_stress=args.variant, **PAPER_BOX,
                                            contact_line=args.contact_line)
         r, wall = _run(scene, args.t_end)
         late = r.history["t"] >= 0.75 * r.history["t"][-1]
@@ -113,7 +122,7 @@ def fig6(args):
         ax.set_title(f"σ¹ʷ={s1w}, σ²ʷ={s2w}: θ = {case['angle_fit']:.1f}° (Young {young:.0f}°)")
         print(f"σ1w={s1w} σ2w={s2w}: fit {case['angle_fit']:.2f}°, simple {case['angle_simple']:.2f}°, Young {young:.1f}°")
     _save(fig, "paper_fig6_wetting.png")
-    (RESULTS / "paper_fig6.json").write_text(json.dumps(out, indent=1))
+    _out("paper_fig6.json").write_text(json.dumps(out, indent=1))
 
 
 def fig7(args):
@@ -121,7 +130,7 @@ def fig7(args):
     dx = 1.0 / args.dx
     out = {"dx": dx, "variant": args.variant, "contact_line": args.contact_line, **_machine(), "cases": []}
     if args.replot:
-        return plot_fig7(json.loads((RESULTS / "paper_fig7.json").read_text()))
+        return plot_fig7(json.loads(_out("paper_fig7.json").read_text()))
     for eo in args.eo:
         scene = sphjax.scenes.spreading_drop(eotvos=eo, dx=dx, wall_stress=args.variant,
                                              contact_line=args.contact_line)
@@ -131,11 +140,14 @@ def fig7(args):
         case = {"eotvos": eo, "e_over_e0": float(np.mean(r.history["drop_height"][late])) / e0,
                 "angle": float(np.mean(r.history["contact_angle"][late])),
                 "exact": theory.sessile_drop_height_ratio(eo, 90.0), "wall_time_s": wall,
-                "n_particles": scene.particles.n, "steps": r.stats["steps"]}
+                "n_particles": scene.particles.n, "steps": r.stats["steps"],
+                "history": {"t": [float(t) for t in r.history["t"]],
+                            "e_over_e0": [float(e) / e0 for e in r.history["drop_height"]],
+                            "angle": [float(a) for a in r.history["contact_angle"]]}}
         out["cases"].append(case)
         print(f"Eo={eo}: e/e0 = {case['e_over_e0']:.4f} (exact {case['exact']:.4f}), θ = {case['angle']:.1f}°, {wall:.0f} s",
               flush=True)
-        (RESULTS / "paper_fig7.json").write_text(json.dumps(out, indent=1))
+        _out("paper_fig7.json").write_text(json.dumps(out, indent=1))
     plot_fig7(out)
 
 
@@ -164,7 +176,10 @@ def main():
                     help="fig6/fig7: contact-line treatment")
     ap.add_argument("--eo", type=float, nargs="+", default=[0.001, 0.1, 1.0, 5.0, 20.0])
     ap.add_argument("--replot", action="store_true", help="fig7: redraw from the saved JSON")
+    ap.add_argument("--tag", default="", help="suffix of the output files (e.g. _dx20)")
     args = ap.parse_args()
+    global TAG
+    TAG = args.tag
     if args.t_end is None and args.figure != "fig7":
         args.t_end = 10.0 if args.figure == "fig345" else 8.0
     {"fig345": fig345, "fig6": fig6, "fig7": fig7}[args.figure](args)

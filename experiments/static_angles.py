@@ -5,6 +5,7 @@ contact angle (circle fit above 3h, `sphjax.observables.contact_angle`) is avera
 quarter of the run. Writes experiments/results/static_angles.json (appending/overwriting by case).
 
     python experiments/static_angles.py --dx 20 30 40 --variants B --angles 60 120 --contact-lines smooth_image image
+    python experiments/static_angles.py --dx 20 --variants B --angles 60 120 --wall-pressures traction adami
 """
 from __future__ import annotations
 
@@ -25,10 +26,12 @@ CHI_FACTOR = 4.0  # the scenes' default background-pressure rule (cases made wit
 
 
 def run_case(angle: int, variant: str, start: str, dx: float, t_end: float, contact_line: str = "smooth_image",
-             no_slip: bool = True) -> dict:
+             no_slip: bool = True, wall_pressure: str = "traction") -> dict:
     s1w, s2w = WALL_TENSIONS[angle]
     scene = sphjax.scenes.sessile_drop(sigma_1w=s1w, sigma_2w=s2w, dx=dx, start=start, chi_factor=CHI_FACTOR,
-                                       wall_stress=variant, contact_line=contact_line, no_slip=no_slip)
+                                       wall_stress=variant, contact_line=contact_line, no_slip=no_slip,
+                                       wall_pressure=wall_pressure,
+                                       box_width=3.0, box_height=1.5)  # room for the tall and flat starts
     started = time.time()
     try:
         result = sphjax.simulate(scene, t_end, n_records=40, progress=False)
@@ -41,7 +44,7 @@ def run_case(angle: int, variant: str, start: str, dx: float, t_end: float, cont
     ke = h["kinetic_energy"][:, 0]
     return {
         "angle_young": angle, "variant": variant, "contact_line": contact_line, "start": start,
-        "no_slip": no_slip, "chi_factor": CHI_FACTOR,
+        "no_slip": no_slip, "chi_factor": CHI_FACTOR, "wall_pressure": wall_pressure,
         "dx": dx, "t_end": float(h["t"][-1]), "failed": failed,
         "angle": float(np.mean(h["contact_angle"][late])), "angle_std": float(np.std(h["contact_angle"][late])),
         "angle_final": float(h["contact_angle"][-1]), "height": float(np.mean(h["drop_height"][late])),
@@ -61,22 +64,24 @@ def main():
     ap.add_argument("--t-end", type=float, default=8.0)
     ap.add_argument("--contact-lines", nargs="+", default=["smooth_image"], choices=["smooth_image", "image", "none"])
     ap.add_argument("--free-slip", action="store_true", help="free-slip walls (default no-slip)")
+    ap.add_argument("--wall-pressures", nargs="+", default=["traction"], choices=["traction", "adami"],
+                    help="wall-pressure rule (cases from before the traction rule are 'adami')")
     args = ap.parse_args()
     data = json.loads(OUT.read_text()) if OUT.exists() else {"cases": []}
     data["machine"] = f"{platform.processor() or platform.machine()}, {platform.system()}"
-    for inv, contact_line in ((i, c) for i in args.dx for c in args.contact_lines):
+    for inv, contact_line, rule in ((i, c, r) for i in args.dx for c in args.contact_lines for r in args.wall_pressures):
         for variant in args.variants:
             for angle in args.angles:
                 for start in args.starts:
                     start = OTHER_START[angle] if start == "other" else start
-                    case = run_case(angle, variant, start, 1.0 / inv, args.t_end, contact_line, not args.free_slip)
-                    key = (angle, variant, start, inv, contact_line, not args.free_slip, case["chi_factor"])
+                    case = run_case(angle, variant, start, 1.0 / inv, args.t_end, contact_line, not args.free_slip, rule)
+                    key = (angle, variant, start, inv, contact_line, not args.free_slip, case["chi_factor"], rule)
                     data = json.loads(OUT.read_text()) if OUT.exists() else data  # other runs may have written
                     data["cases"] = [c for c in data["cases"] if (c["angle_young"], c["variant"], c["start"],
                                      round(1 / c["dx"]), c["contact_line"], c.get("no_slip", True),
-                                     c.get("chi_factor", 2.0)) != key] + [case]
+                                     c.get("chi_factor", 2.0), c.get("wall_pressure", "adami")) != key] + [case]
                     OUT.write_text(json.dumps(data, indent=1))
-                    print(f"1/dx={inv} {contact_line}/{variant} {'free' if args.free_slip else 'no'}-slip "
+                    print(f"1/dx={inv} {contact_line}/{variant}/{rule} {'free' if args.free_slip else 'no'}-slip "
                           f"θ_Y={angle} start={start}: "
                           f"θ = {case['angle']:.2f} ± {case['angle_std']:.2f}  KE={case['ke_drop_late']:.2e}  "
                           f"({case['wall_time_s']:.0f} s){'  FAILED' if case['failed'] else ''}", flush=True)

@@ -133,6 +133,18 @@ def _late_mean(history: dict, key: str):
     return float(np.mean(np.asarray(history[key], dtype=float)[late]))
 
 
+def _late_drift(history: dict, key: str):
+    """Least-squares slope d(history[key])/dt over the last quarter of the run (None with fewer
+    than three records there): how far the run still is from a steady value."""
+    if not history or key not in history:
+        return None
+    t = np.asarray(history["t"], dtype=float)
+    late = t >= t[0] + 0.75 * (t[-1] - t[0])
+    if late.sum() < 3:
+        return None
+    return float(np.polyfit(t[late], np.asarray(history[key], dtype=float)[late], 1)[0])
+
+
 def _final(result, key: str, fn):
     """The last recorded ``key`` or, if it was not recorded, ``fn(state, scene)`` of the final state."""
     if result.history and key in result.history:
@@ -144,7 +156,9 @@ def drop_on_wall_summary(result) -> list[str]:
     """Sessile and spreading drops: the contact angle (mean over the last quarter of the
     history, `sphjax.observables.contact_angle`) against Young's law, the final height and base
     against ``info["theory"]`` (circular cap; exact 2-D Young–Laplace drop for Eo > 0), and the
-    final kinetic energy of the drop."""
+    final kinetic energy of the drop. The angle's drift (slope over the same window) is called
+    steady below 0.1° per unit time: the window's mean then moves by less than a tenth of a
+    degree over the window, small against the accuracy of the angle itself."""
     from . import observables
     scene, history = result.scene, result.history
     info = scene.info
@@ -157,6 +171,10 @@ def drop_on_wall_summary(result) -> list[str]:
         where = f"mean over t = {t[0] + 0.75 * (t[-1] - t[0]):.3g}–{t[-1]:.3g}"
     lines = [f"contact angle  measured {angle:.2f}°   Young's law {young:.2f}°   "
              f"(error {angle - young:+.2f}°, {where})"]
+    drift = _late_drift(history, "contact_angle")
+    if drift is not None:
+        lines.append(f"angle drift    {drift:+.3f}° per unit time over that window "
+                     f"({'steady' if abs(drift) < 0.1 else 'still relaxing: run longer'})")
     theory = info.get("theory", {})
     height = _final(result, "drop_height", observables.drop_height)
     base = _final(result, "base_width", observables.base_width)

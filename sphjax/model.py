@@ -23,6 +23,7 @@ import numpy as np
 
 CONTACT_LINE_TREATMENTS = ("none", "image", "smooth_image")
 WALL_STRESS_VARIANTS = ("0", "A", "B", "S")
+WALL_PRESSURE_RULES = ("traction", "adami")
 DTYPES = ("float32", "float64")
 
 
@@ -176,6 +177,11 @@ class Model:
                    (METHOD.md §7.2; "S" = the fluid's surface stress mirrored in the wall,
                    `walls.mirrored_wall_stress`, with the whole fluid–wall stress on the fluid
                    side). "B" is the default: the evidence is in experiments/README.md.
+    wall_pressure  "traction" (default): Adami's extrapolated wall pressure corrected so that the
+                   normal traction −p + Π_nn is continuous across the wall when there is a
+                   surface stress (`walls.traction_wall_pressure`); "adami": eq. 27 as published
+                   (the wall tensions then act ≈ 1.2× too strongly, experiments/README.md).
+                   No effect without walls or without surface tension.
     no_slip        no-slip (True) or free-slip (False) walls.
     dtype          "float32" or "float64".
     skin           neighbour-list skin (dr_threshold) in units of dx.
@@ -191,6 +197,7 @@ class Model:
     surface_tension: bool = True
     contact_line: str = "none"
     wall_stress: str = "B"
+    wall_pressure: str = "traction"
     no_slip: bool = True
     dtype: str = "float64"
     skin: float = 0.5
@@ -205,6 +212,8 @@ class Model:
             raise ValueError(f"contact_line must be one of {CONTACT_LINE_TREATMENTS}, got {self.contact_line!r}")
         if self.wall_stress not in WALL_STRESS_VARIANTS:
             raise ValueError(f"wall_stress must be one of {WALL_STRESS_VARIANTS}, got {self.wall_stress!r}")
+        if self.wall_pressure not in WALL_PRESSURE_RULES:
+            raise ValueError(f"wall_pressure must be one of {WALL_PRESSURE_RULES}, got {self.wall_pressure!r}")
         if self.dtype not in DTYPES:
             raise ValueError(f"dtype must be one of {DTYPES}, got {self.dtype!r}")
         if not self.dx > 0 or not self.h > 0:

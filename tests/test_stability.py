@@ -150,6 +150,19 @@ def test_sessile_summary_angle_is_the_late_mean_against_young():
     assert "drop KE        0.00025" in text
 
 
+def test_sessile_summary_reports_the_late_drift_of_the_angle():
+    """The slope of the angle over the last quarter says whether the run reached equilibrium."""
+    scene = sessile_drop(dx=DX, box_width=2.0, box_height=1.0)
+    t = np.linspace(0.0, 8.0, 17)
+    cap = scene.info["theory"]
+    base = {"t": t, "drop_height": np.full(17, cap["height"]), "base_width": np.full(17, cap["base"]),
+            "kinetic_energy": np.zeros((17, 2))}
+    relaxing = "\n".join(cli.summary_lines(_fake_result(scene, dict(base, contact_angle=95.0 - 0.5 * t))))
+    assert "angle drift    -0.500° per unit time" in relaxing and "still relaxing" in relaxing
+    steady = "\n".join(cli.summary_lines(_fake_result(scene, dict(base, contact_angle=90.0 + 0.01 * np.cos(t)))))
+    assert "angle drift" in steady and "(steady)" in steady
+
+
 def test_spreading_summary_compares_with_the_exact_drop():
     scene = spreading_drop(dx=DX, box_width=4.0, box_height=1.5, eotvos=1.0)
     ref = scene.info["theory"]

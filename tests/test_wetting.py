@@ -14,7 +14,9 @@ import pytest
 import sphjax
 from sphjax import drop_shape, theory
 from sphjax.neighbours import NeighbourSearch, pair_geometry
+from sphjax.physics import density, walls
 from sphjax.physics.contact_line import image_phase, smooth_image_colour
+from sphjax.physics.forces import particle_surface_stress
 from sphjax.scenes.wetting import hydrostatic_column, sessile_drop, spreading_drop, wall_rows
 
 # ----------------------------------------------------------------------------- builders
@@ -34,20 +36,21 @@ def test_sessile_drop_defaults():
     assert s.info["area"] == pytest.approx(0.5)
     assert s.info["young_angle"] == pytest.approx(90.0)
     assert s.info["theory"]["R"] == pytest.approx(0.56419, abs=1e-5)
-    assert s.info["wall_y"] == 0.0 and s.info["centre_x"] == pytest.approx(1.5)
+    assert s.info["wall_y"] == 0.0 and s.info["centre_x"] == pytest.approx(1.0)
     assert np.all(phase[wall] == 2) and np.all(np.asarray(s.state.velocity) == 0)
     assert s.model.walls and s.model.contact_line == "smooth_image" and s.model.wall_stress == "B"
+    assert s.model.wall_pressure == "traction"
     assert s.model.domain.periodic == (True, False)
-    assert s.info["n_fluid"] == 90 * 45 and s.info["n_wall"] == 2 * 3 * 90
+    assert s.info["n_fluid"] == 60 * 30 and s.info["n_wall"] == 2 * 3 * 60  # the 2 × 1 box
     # The drop block: 30 columns x 15 rows standing on the wall, centred.
     x = np.asarray(s.state.position)[(phase == 0) & ~wall]
     assert x[:, 1].min() == pytest.approx(1 / 60) and x[:, 1].max() == pytest.approx(0.5 - 1 / 60)
-    assert x[:, 0].mean() == pytest.approx(1.5)
+    assert x[:, 0].mean() == pytest.approx(1.0)
 
 
 @pytest.mark.parametrize("start, shape", [("tall", (15, 30)), ("flat", (60, 7.5))])
 def test_sessile_starts_keep_the_area(start, shape):
-    s = sessile_drop(start=start)
+    s = sessile_drop(start=start, box_width=3.0, box_height=1.5)
     assert s.info["n_drop"] == 450
     x = np.asarray(s.state.position)[(np.asarray(s.particles.phase) == 0)]
     cols = len(np.unique(np.round(x[:, 0] * 30, 6)))
@@ -64,9 +67,9 @@ def test_walls_cover_the_cutoff(h_factor):
     ys = _wall_ys(s)
     bottom, top = ys[ys < 0], ys[ys > 0]
     assert np.allclose(bottom, -(np.arange(rows)[::-1] + 0.5) * dx)
-    assert np.allclose(top, 1.5 + (np.arange(rows) + 0.5) * dx)
+    assert np.allclose(top, 1.0 + (np.arange(rows) + 0.5) * dx)  # box_height 1.0
     lo, hi = s.model.domain.lo, s.model.domain.hi
-    assert lo[1] == pytest.approx(-rows * dx - cutoff) and hi[1] == pytest.approx(1.5 + rows * dx + cutoff)
+    assert lo[1] == pytest.approx(-rows * dx - cutoff) and hi[1] == pytest.approx(1.0 + rows * dx + cutoff)
     x = np.asarray(s.state.position)
     assert np.all(x >= np.asarray(lo)) and np.all(x < np.asarray(hi))
 
@@ -184,6 +187,41 @@ def test_smooth_image_colour_is_a_continuous_mean_of_the_fluid_above():
     under = int(np.flatnonzero(top_row)[np.argmin(np.abs(x[top_row, 0] - x[corner, 0]))])
     grad = jax.grad(lambda p: colour_of(p)[under, 0])(s.state.position)
     assert abs(float(grad[corner, 1])) > 1.0  # per unit length (the corner sits straight above)
+
+
+# ----------------------------------------------------------------------------- wall pressure
+
+
+def test_traction_wall_pressure_gives_each_half_of_a_fluid_wall_layer_half_the_tension():
+    """Phase-1 fluid on a flat wall (σ¹ʷ = 1) with the fluid pressure in normal balance,
+    p_f = p0 + Π_f,yy (T_yy = −p0 throughout the fluid). The tangential tension of the layer,
+    ∫ (T_xx + p0) dy with T = −p I + Π, is σ¹ʷ split equally: the fluid rows carry the planar
+    check's 0.5004. With `traction_wall_pressure` the wall rows carry 0.5 too and the normal
+    traction is continuous into the wall; with Adami's extrapolated pressure the wall rows carry
+    0.71: the layer pulls with 1.21 σ¹ʷ, the bias measured on the static drops."""
+    s = sessile_drop(dx=1 / 20, sigma_1w=1.0, sigma_2w=0.5)
+    m = s.model
+    parts = s.particles.replace(phase=jnp.where(s.particles.is_wall, 2, 0))
+    x = s.state.position
+    pairs = pair_geometry(x, NeighbourSearch(m).allocate(x), m)
+    number = density.number_density(pairs, m, None)
+    stress = particle_surface_stress(pairs, density.particle_volume(number, parts, m, None), parts, s.params, m)
+    p0 = 1.0
+    p_fluid = p0 + stress[:, 1, 1]
+    adami = walls.wall_pressure(pairs, p_fluid, density.density_summation(number, parts), parts, s.params, False)
+    traction = walls.traction_wall_pressure(pairs, adami, stress, parts)
+    xn = np.asarray(x)
+    wall = np.asarray(parts.is_wall)
+    in_reach = np.asarray(pairs.sum(pairs.w * ~pairs.gather(parts.is_wall)) > 0)
+    floor, lower_fluid = wall & in_reach & (xn[:, 1] < 0), ~wall & (xn[:, 1] < 0.5)
+
+    def tension(p, rows):
+        return float(jnp.sum((p0 - p + stress[:, 0, 0])[rows])) * m.dx**2 / m.domain.length[0]
+
+    assert tension(p_fluid, lower_fluid) == pytest.approx(0.5004, abs=1e-4)
+    assert tension(traction, floor) == pytest.approx(0.5, abs=1e-3)
+    assert np.allclose(np.asarray(p0 - traction + stress[:, 1, 1])[floor], 0.0, atol=1e-12)
+    assert tension(adami, floor) == pytest.approx(0.706, abs=0.01)
 
 
 # ----------------------------------------------------------------------------- synthetic caps

@@ -38,12 +38,28 @@ def viscous_pair_force(pairs: Pairs, velocity, volume, eta, is_wall):
     return coef[..., None] * v_ij
 
 
+def particle_surface_stress(pairs: Pairs, volume, particles: Particles, params: Params, model: Model):
+    """Π_i of every particle, ``[N, d, d]`` (METHOD.md §5, §7.2): the fluid–fluid and fluid–wall
+    CSS stresses of the model's contact-line treatment and wall-stress variant."""
+    image = contact_line.image_colour(pairs, particles, model, volume.dtype)
+    colour = contact_line.colour_channels(particles, image, model)
+    grads = surface.colour_gradient(pairs, volume, colour)
+    g, c = contact_line.stress_coefficients(grads, particles, image, params, model)
+    eps, P = 1e-8 / model.h, model.n_phases
+    stress = surface.surface_stress(g[:, :P], c[:, :P], eps) + surface.surface_stress(g[:, P:], c[:, P:], eps)
+    if model.walls and model.wall_stress == "S":
+        stress = stress + walls.mirrored_wall_stress(pairs, stress, particles)
+    return stress
+
+
 def acceleration(position, velocity, nbrs, particles: Particles, params: Params, model: Model,
                  previous_pressure=None):
     """dv/dt of every particle (zero on walls) and the density and pressure it used.
 
     Implements the force evaluation of METHOD.md §9 steps 3–6: density summation, EOS, wall
-    extrapolation, image phases, colour gradients and stress, then the momentum equation.
+    extrapolation, image phases, colour gradients and stress, then the momentum equation. With
+    surface tension and ``model.wall_pressure == "traction"`` the wall pressure is corrected
+    after the surface stress is known (`walls.traction_wall_pressure`).
     ``previous_pressure`` (the last step's pressures) sets the wall particles' compression in
     the density sum (`density.wall_compression`); None counts walls at reference density.
     """
@@ -62,18 +78,12 @@ def acceleration(position, velocity, nbrs, particles: Particles, params: Params,
             v_eff = walls.wall_velocity(pairs, velocity, particles)
 
     eye = jnp.eye(model.dim, dtype=position.dtype)
+    surface_stress = particle_surface_stress(pairs, volume, particles, params, model) if model.surface_tension else None
+    if surface_stress is not None and model.walls and model.wall_pressure == "traction":
+        pressure = walls.traction_wall_pressure(pairs, pressure, surface_stress, particles)
     stress = -pressure[:, None, None] * eye
-    if model.surface_tension:
-        image = contact_line.image_colour(pairs, particles, model, position.dtype)
-        colour = contact_line.colour_channels(particles, image, model)
-        grads = surface.colour_gradient(pairs, volume, colour)
-        g, c = contact_line.stress_coefficients(grads, particles, image, params, model)
-        eps, P = 1e-8 / model.h, model.n_phases
-        fluid_fluid = surface.surface_stress(g[:, :P], c[:, :P], eps)
-        fluid_wall = surface.surface_stress(g[:, P:], c[:, P:], eps)
-        stress = stress + fluid_fluid + fluid_wall
-        if model.walls and model.wall_stress == "S":
-            stress = stress + walls.mirrored_wall_stress(pairs, fluid_fluid + fluid_wall, particles)
+    if surface_stress is not None:
+        stress = stress + surface_stress
 
     eta = params.eta[jnp.clip(particles.phase, 0, model.n_phases - 1)]
     viscous_pairs = pairs

@@ -8,7 +8,9 @@ ghost velocity extrapolated from its fluid neighbours f (sums over fluid only):
     ṽ_w = Σ_f v_f W_wf / Σ_W                                                  (eq. 22)
     v_w = 2 v_prescribed − ṽ_w = −ṽ_w   for a fixed no-slip wall              (eq. 23)
 
-A wall particle without fluid neighbours gets p_w = χ and ṽ_w = 0. Every sum runs over the
+A wall particle without fluid neighbours gets p_w = χ and ṽ_w = 0. With a surface stress the
+pressure is then corrected so that the normal traction, not the pressure alone, is continuous
+(`traction_wall_pressure`; Model.wall_pressure = "traction", the default). Every sum runs over the
 wall particles' rows of the pair list only (``particles.wall_ids``), and the results are
 written into the wall entries of the per-particle arrays.
 """
@@ -37,6 +39,30 @@ def wall_pressure(pairs: Pairs, pressure, density, particles: Particles, params:
         num = num + rho_x @ params.gravity
     p_w = jnp.where(has_fluid, num / jnp.where(has_fluid, total, 1.0), params.chi)
     return pressure.at[particles.wall_ids].set(p_w)
+
+
+def traction_wall_pressure(pairs: Pairs, pressure, surface_stress, particles: Particles):
+    """Wall pressure that makes the normal traction −p + Π_nn continuous across the wall,
+
+        p_w ← p_w + Π_w,nn − Σ_f Π_f,nn W_wf / Σ_f W_wf ,   Π_nn = n_w · Π · n_w ,
+
+    for surface stresses ``surface_stress[N, d, d]`` (wall rows: the wall particles' own stress)
+    and the Adami pressure p_w already in ``pressure``; fluid entries are returned unchanged.
+
+    Why: Adami's p_w (eq. 27) extrapolates the momentum balance ∇p = ρ(g − a), which holds
+    for the pressure alone only where there is no surface stress. In a fluid–wall layer the
+    fluid's normal balance lowers p by the isotropic part of the CSS stress (Π_nn = −σ|∇C|/2 in
+    2-D), and eq. 27 copies that dip into every wall row, whose own |∇C| decays into the wall:
+    the wall half of the layer then carries more than σ/2 of tangential tension, and the wall
+    tensions act too strongly on the contact line (cos θ ≈ 1.2 (σ²ʷ − σ¹ʷ)/σ¹², measured). The
+    same balance with the full stress, ∇·(−p I + Π) = ρ(g − a) along n_w, gives the correction
+    above; on a flat wall each half of the layer then carries σ/2 (experiments/README.md).
+    Walls without fluid in reach (zero normal) are unchanged."""
+    n = wall_normal(pairs, particles)
+    nn = n[:, :, None] * n[:, None, :]
+    own = jnp.sum(surface_stress[particles.wall_ids] * nn, axis=(1, 2))
+    fluid = jnp.sum(fluid_average(pairs, surface_stress, particles) * nn, axis=(1, 2))
+    return pressure.at[particles.wall_ids].add(own - fluid)
 
 
 def fluid_average(pairs: Pairs, values, particles: Particles):

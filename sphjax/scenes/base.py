@@ -72,7 +72,8 @@ def assemble(*, name: str, kwargs: dict, position, phase, is_wall, domain: Domai
              height: float = 0.0, u_max: float | None = None, delta: float = 0.01,
              chi_factor: float = 4.0, chi: float | None = None, sound_speed: float | None = None,
              dt: float | None = None, dt_factor: float = 1.0, dtype: str = "float64",
-             contact_line: str = "none", wall_stress: str = "B", no_slip: bool = True,
+             contact_line: str = "none", wall_stress: str = "B", wall_pressure: str = "traction",
+             no_slip: bool = True,
              info: dict | None = None, allow_unstable_dt: bool | None = None) -> Scene:
     """Build a `Scene` from particles and physical data, choosing c, p0, χ and Δt by the
     documented rules (`sphjax.scales`, `sphjax.integrate.time_step_limits`) unless given.
@@ -147,7 +148,7 @@ def assemble(*, name: str, kwargs: dict, position, phase, is_wall, domain: Domai
     mass = rho_of * dx**dim
     model = Model(dim=dim, n_phases=P, dx=dx, h=h, domain=domain, walls=bool(is_wall.any()),
                   gravity=g_mag > 0, surface_tension=sigma_max > 0, contact_line=contact_line,
-                  wall_stress=wall_stress, no_slip=no_slip, dtype=dtype)
+                  wall_stress=wall_stress, wall_pressure=wall_pressure, no_slip=no_slip, dtype=dtype)
     n = len(phase)
     state = State(position=jnp.asarray(position, ftype), velocity=jnp.zeros((n, dim), ftype),
                   acceleration=jnp.zeros((n, dim), ftype), density=jnp.asarray(rho_of, ftype),

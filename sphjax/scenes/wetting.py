@@ -32,8 +32,8 @@ START_SHAPES = ("rectangle", "tall", "flat")
 # Keywords shared by the two drop builders (values are the sessile-drop defaults).
 _DROP_COMMON = dict(sigma_12=1.0, sigma_1w=0.0, sigma_2w=0.0, dx=1 / 30, h_factor=1.0,
                     rho_drop=1.0, rho_ambient=1.0, eta_drop=0.1, eta_ambient=0.1,
-                    contact_line="smooth_image", wall_stress="B", no_slip=True, dtype="float64",
-                    dt=None, dt_factor=1.0, chi=None, chi_factor=4.0, sound_speed=None, delta=0.01)
+                    contact_line="smooth_image", wall_stress="B", wall_pressure="traction", no_slip=True,
+                    dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0, sound_speed=None, delta=0.01)
 
 
 # ----------------------------------------------------------------------------- geometry helpers
@@ -115,7 +115,8 @@ def _assemble_drop(name: str, kwargs: dict, kw: dict, fluid, walls, domain, in_d
         eta=[kw["eta_drop"], kw["eta_ambient"]], sigma=sigma, gravity=gravity, length=length,
         height=height, delta=kw["delta"], chi_factor=kw["chi_factor"], chi=kw["chi"],
         sound_speed=kw["sound_speed"], dt=kw["dt"], dt_factor=kw["dt_factor"], dtype=kw["dtype"],
-        contact_line=kw["contact_line"], wall_stress=kw["wall_stress"], no_slip=kw["no_slip"], info=info)
+        contact_line=kw["contact_line"], wall_stress=kw["wall_stress"], wall_pressure=kw["wall_pressure"],
+        no_slip=kw["no_slip"], info=info)
 
 
 def _shape_observables() -> dict:
@@ -158,8 +159,12 @@ def sessile_drop(**kwargs):
                               same area, used to approach the equilibrium angle from both sides
                               (a height that is not a whole number of rows gets a partial,
                               centred top row so that the particle count stays the same);
-      box_width=3.0           periodic width of the channel (a whole number of dx);
-      box_height=1.5          fluid region 0 <= y < box_height (a whole number of dx), top wall above;
+      box_width=2.0           periodic width of the channel (a whole number of dx);
+      box_height=1.0          fluid region 0 <= y < box_height (a whole number of dx), top wall above.
+                              The smallest box that holds the rectangle start and the caps of
+                              60°–120° with room for the ambient flow: the 3 × 1.5 box gives the
+                              same angle to 0.1° at twice the cost (experiments/README.md). The tall
+                              and flat starts need more room (box_height=1.5, box_width=3.0);
       sigma_12=1.0, sigma_1w=0.0, sigma_2w=0.0   surface tensions (>= 0, sigma_12 > 0,
                               |sigma_2w − sigma_1w| < sigma_12; Young: cos θ = (σ²ʷ − σ¹ʷ)/σ¹²);
       dx=1/30, h_factor=1.0   spacing and h/dx (walls have ceil(3 h_factor) rows);
@@ -169,6 +174,8 @@ def sessile_drop(**kwargs):
                               "image" is the paper's (the phase of the nearest fluid particle),
                               "none" the original Hu & Adams method (experiments/README.md);
       wall_stress="B"         "0", "A" or "B" (METHOD.md §7.2);
+      wall_pressure="traction"  or "adami" (`Model.wall_pressure`: whether the wall pressure
+                              makes the normal traction continuous, with the surface stress);
       no_slip=True            no-slip (True) or free-slip walls;
       dtype="float64", dt=None (from the criteria), dt_factor=1.0, chi=None, chi_factor=4.0,
       sound_speed=None, delta=0.01 (admissible density variation for the sound speed).
@@ -176,12 +183,12 @@ def sessile_drop(**kwargs):
     ``info``: "wall_y" (0.0), "lid_y" (box_height, the top wall's surface; `sphjax.failures` flags
     fluid particles beyond either surface), "area" (n_drop dx²), "n_drop", "young_angle" (degrees),
     "theory" (`theory.circular_cap(area, young_angle)`), "centre_x" (initial drop centre,
-    box_width/2 up to dx/2 when the column counts' parities differ), "t_end" (5.0, the paper's
-    snapshot time; equilibrium takes longer), "wall_rows", "start", and "observables"
+    box_width/2 up to dx/2 when the column counts' parities differ), "t_end" (8.0: at the
+    default Δx = 1/30 the 90° drop's angle then changes by less than 0.05° per unit time), "wall_rows", "start", and "observables"
     (contact_angle, drop_height, base_width from `sphjax.drop_shape`, recorded by `simulate`).
     The length scale for the sound speed and χ is the cap radius.
     """
-    allowed = dict(_DROP_COMMON, width=1.0, height=0.5, start="rectangle", box_width=3.0, box_height=1.5)
+    allowed = dict(_DROP_COMMON, width=1.0, height=0.5, start="rectangle", box_width=2.0, box_height=1.0)
     check_kwargs("sessile_drop", kwargs, allowed)
     kw = dict(allowed, **kwargs)
     young = _common_checks("sessile_drop", kw)
@@ -213,7 +220,7 @@ def sessile_drop(**kwargs):
                          f"with a kernel cutoff to spare")
     info = {"wall_y": 0.0, "lid_y": _cells("box_height", box_height, dx) * dx, "area": area, "n_drop": n_drop,
             "young_angle": young, "theory": cap,
-            "centre_x": centre_x, "t_end": 5.0, "wall_rows": rows, "start": start,
+            "centre_x": centre_x, "t_end": 8.0, "wall_rows": rows, "start": start,
             "observables": _shape_observables()}
     return _assemble_drop("sessile_drop", kwargs, kw, fluid, walls, domain, in_drop, gravity=(0.0, 0.0),
                           length=cap["R"], height=0.0, info=info)
@@ -235,7 +242,7 @@ def spreading_drop(**kwargs):
       rho_drop=1.0, rho_ambient=0.1   (rho_drop > rho_ambient is required when eotvos > 0);
       sigma_12=1.0, sigma_1w=1.0, sigma_2w=1.0   (θ = 90°, as in the paper);
       dx=1/30, h_factor=1.0, eta_drop=0.1, eta_ambient=0.1, contact_line="smooth_image", wall_stress="B",
-      no_slip=True, dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0,
+      wall_pressure="traction", no_slip=True, dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0,
       sound_speed=None, delta=0.01 — as in `sessile_drop`.
 
     The hydrostatic criteria (sound speed, χ) use the height box_height.
