@@ -11,10 +11,15 @@ Parts (each writes experiments/results/gradient_<part>.json, plots gradient_<par
   cost    forward vs reverse mode: wall time of value / jacfwd / jacrev over K steps, and the
           compiled memory (XLA's memory analysis) of jacrev through K = 1e4 steps with the
           checkpointed chunks, at a given resolution.
+  schemes where reverse mode's time goes: value vs jax.grad over K steps with (a) every step
+          checkpointed, all step carries kept (no chunk replay; memory K carries), (b) two levels,
+          chunks and steps (the rollout's scheme; one extra replay), (c) chunks only (the
+          chunk's step residuals kept), all in one run on the same machine.
 
     python experiments/gradient_study.py raw --inv-dx 15 --t-end 10
     python experiments/gradient_study.py window --inv-dx 15 --t-eq 6 --window 4
     python experiments/gradient_study.py cost --inv-dx 30 --steps 10000
+    taskset -c 0 python experiments/gradient_study.py schemes --inv-dx 30 --time-steps 100 --chunk 10
 """
 from __future__ import annotations
 
@@ -354,9 +359,53 @@ def part_cost(args):
     save("cost", data)
 
 
+def part_schemes(args):
+    """Reverse-mode cost of three checkpointing schemes against the value run (see the module
+    docstring); the objective is a smooth function of the final state."""
+    sc = scene_for(args)
+    nb0 = rollout.allocate(sc.model, sc.state.position)
+    st0 = initial_state(sc.state, nb0, sc.particles, sc.params, sc.model)
+    nb = rollout.allocate(sc.model, st0.position, extra_capacity=8)
+    step = rollout.make_step(sc.model)
+    K, C = args.time_steps, args.chunk
+
+    def objective(scheme):
+        def f(s, st0, nb):
+            p = sc.params.replace(sigma_1w=s[0], sigma_2w=s[1])
+            one = lambda c, _: (step(c[0], c[1], sc.particles, p), None)  # noqa: E731
+            if scheme in ("steps", "two_level"):
+                one = jax.checkpoint(one)
+
+            def chunk(c, _):
+                return jax.lax.scan(one, c, None, length=C)[0], None
+            if scheme in ("two_level", "chunks"):
+                chunk = jax.checkpoint(chunk)
+            (st, _), _ = jax.lax.scan(chunk, (st0, nb), None, length=K // C)
+            return jnp.sum(st.position[:, 0] * st.velocity[:, 1])
+        return f
+
+    def best_ms_per_step(fn):
+        jax.block_until_ready(fn(sig, st0, nb))
+        best = math.inf
+        for _ in range(args.repeats):
+            started = time.time()
+            jax.block_until_ready(fn(sig, st0, nb))
+            best = min(best, time.time() - started)
+        return 1e3 * best / K
+
+    sig = jnp.array([args.s1w, args.s2w])
+    data = {"machine": machine(), "scene": {"inv_dx": args.inv_dx, "n": sc.particles.n}, "steps": K, "chunk": C,
+            "ms_per_step": {"value": best_ms_per_step(jax.jit(objective("none")))}}
+    for scheme in ("steps", "two_level", "chunks"):
+        data["ms_per_step"][scheme] = best_ms_per_step(jax.jit(jax.grad(objective(scheme))))
+        print(scheme, data["ms_per_step"][scheme], flush=True)
+    data["ratio_to_value"] = {k: v / data["ms_per_step"]["value"] for k, v in data["ms_per_step"].items()}
+    save("schemes", data)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("part", choices=["raw", "window", "equilibrium", "calibrate", "cost", "plot"])
+    ap.add_argument("part", choices=["raw", "window", "equilibrium", "calibrate", "cost", "schemes", "plot"])
     ap.add_argument("--inv-dx", type=int, default=15)
     ap.add_argument("--s1w", type=float, default=0.5)
     ap.add_argument("--s2w", type=float, default=0.5)
@@ -383,7 +432,7 @@ def main():
                 fn(json.loads(path.read_text()))
         return
     {"raw": part_raw, "window": part_window, "equilibrium": part_equilibrium, "calibrate": part_calibrate,
-     "cost": part_cost}[args.part](args)
+     "cost": part_cost, "schemes": part_schemes}[args.part](args)
 
 
 if __name__ == "__main__":
