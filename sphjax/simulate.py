@@ -88,6 +88,13 @@ def _search(model: Model) -> NeighbourSearch:
 
 
 @functools.lru_cache(maxsize=32)
+def _initial_state_fn(model: Model) -> Callable:
+    """`integrate.initial_state` jitted for ``model``. Run eagerly, its few hundred operations
+    are dispatched one by one: jitting it takes 10 s off the start of the default sessile drop."""
+    return jax.jit(lambda state, nbrs, particles, params: initial_state(state, nbrs, particles, params, model))
+
+
+@functools.lru_cache(maxsize=32)
 def compiled_chunk(model: Model, n_steps: int) -> Callable:
     """``chunk(state, nbrs, particles, params, bounds) -> dict`` with keys state (the last good
     state), nbrs, overflow, overflow_at (the in-chunk index of the first overflowing step, −1
@@ -146,7 +153,7 @@ def prepare(scene: Scene, extra_capacity: int = 0, state: State | None = None):
     if state is not None:
         return state, search.allocate(state.position, extra_capacity=extra_capacity)
     nbrs = search.allocate(scene.state.position, extra_capacity=extra_capacity)
-    return initial_state(scene.state, nbrs, scene.particles, scene.params, scene.model), nbrs
+    return _initial_state_fn(scene.model)(scene.state, nbrs, scene.particles, scene.params), nbrs
 
 
 def _restore_nbrs(model: Model, stored: dict):

@@ -183,8 +183,8 @@ def sessile_drop(**kwargs):
     ``info``: "wall_y" (0.0), "lid_y" (box_height, the top wall's surface; `sphjax.failures` flags
     fluid particles beyond either surface), "area" (n_drop dx²), "n_drop", "young_angle" (degrees),
     "theory" (`theory.circular_cap(area, young_angle)`), "centre_x" (initial drop centre,
-    box_width/2 up to dx/2 when the column counts' parities differ), "t_end" (8.0: at the
-    default Δx = 1/30 the 90° drop's angle then changes by less than 0.05° per unit time), "wall_rows", "start", and "observables"
+    box_width/2 up to dx/2 when the column counts' parities differ), "t_end" (7.0: at the
+    default Δx = 1/30 the 90° drop's angle then changes by less than 0.1° per unit time), "wall_rows", "start", and "observables"
     (contact_angle, drop_height, base_width from `sphjax.drop_shape`, recorded by `simulate`).
     The length scale for the sound speed and χ is the cap radius.
     """
@@ -220,7 +220,7 @@ def sessile_drop(**kwargs):
                          f"with a kernel cutoff to spare")
     info = {"wall_y": 0.0, "lid_y": _cells("box_height", box_height, dx) * dx, "area": area, "n_drop": n_drop,
             "young_angle": young, "theory": cap,
-            "centre_x": centre_x, "t_end": 8.0, "wall_rows": rows, "start": start,
+            "centre_x": centre_x, "t_end": 7.0, "wall_rows": rows, "start": start,
             "observables": _shape_observables()}
     return _assemble_drop("sessile_drop", kwargs, kw, fluid, walls, domain, in_drop, gravity=(0.0, 0.0),
                           length=cap["R"], height=0.0, info=info)
