@@ -162,9 +162,10 @@ def sessile_drop(**kwargs):
       box_width=2.0           periodic width of the channel (a whole number of dx);
       box_height=1.0          fluid region 0 <= y < box_height (a whole number of dx), top wall above.
                               The smallest box that holds the rectangle start and the caps of
-                              60°–120° with room for the ambient flow: the 3 × 1.5 box gives the
-                              same angle to 0.1° at twice the cost (experiments/README.md). The tall
-                              and flat starts need more room (box_height=1.5, box_width=3.0);
+                              60°–120°: at 90° the 3 × 1.5 box gives the same angle to 0.05° at
+                              twice the cost. A wetting cap is 1.56 wide at 60° and creeps on
+                              longer; the experiments use box_width=3.0, box_height=1.5, which the
+                              tall and flat starts also need;
       sigma_12=1.0, sigma_1w=0.0, sigma_2w=0.0   surface tensions (>= 0, sigma_12 > 0,
                               |sigma_2w − sigma_1w| < sigma_12; Young: cos θ = (σ²ʷ − σ¹ʷ)/σ¹²);
       dx=1/30, h_factor=1.0   spacing and h/dx (walls have ceil(3 h_factor) rows);
