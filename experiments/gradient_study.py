@@ -304,12 +304,28 @@ def part_calibrate(args):
 # ----------------------------------------------------------------------------- cost
 
 
+def _start(sc):
+    """The scene's initial state with its accelerations, and a neighbour list with room to spare."""
+    nb0 = rollout.allocate(sc.model, sc.state.position)
+    st0 = initial_state(sc.state, nb0, sc.particles, sc.params, sc.model)
+    return st0, rollout.allocate(sc.model, st0.position, extra_capacity=8)
+
+
+def _best_wall_s(fn, fn_args, repeats: int) -> float:
+    """Fastest of ``repeats`` timed calls of ``fn(*fn_args)`` after one warm-up (compile) call."""
+    jax.block_until_ready(fn(*fn_args))
+    best = math.inf
+    for _ in range(repeats):
+        started = time.time()
+        jax.block_until_ready(fn(*fn_args))
+        best = min(best, time.time() - started)
+    return best
+
+
 def part_cost(args):
     sc = scene_for(args)
     obs = lambda st: contact_angle(st, sc)  # noqa: E731
-    nb0 = rollout.allocate(sc.model, sc.state.position)
-    st0 = initial_state(sc.state, nb0, sc.particles, sc.params, sc.model)
-    nb = rollout.allocate(sc.model, st0.position, extra_capacity=8)
+    st0, nb = _start(sc)
     sig = jnp.array([args.s1w, args.s2w])
     data = {"machine": machine(), "scene": {"inv_dx": args.inv_dx, "n": sc.particles.n, "dt": float(sc.params.dt),
                                              "variant": args.variant}, "memory": {}, "time": {}}
@@ -342,12 +358,7 @@ def part_cost(args):
     # measured times at K = args.time_steps
     K = args.time_steps
     for kind, fn in fns(K).items():
-        jax.block_until_ready(fn(sig, st0, nb))  # compile + warm
-        best = math.inf
-        for _ in range(args.repeats):
-            started = time.time()
-            jax.block_until_ready(fn(sig, st0, nb))
-            best = min(best, time.time() - started)
+        best = _best_wall_s(fn, (sig, st0, nb), args.repeats)
         data["time"][kind] = {"steps": K, "best_wall_s": best,
                               "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
         print(kind, data["time"][kind], flush=True)
@@ -363,9 +374,7 @@ def part_schemes(args):
     """Reverse-mode cost of three checkpointing schemes against the value run (see the module
     docstring); the objective is a smooth function of the final state."""
     sc = scene_for(args)
-    nb0 = rollout.allocate(sc.model, sc.state.position)
-    st0 = initial_state(sc.state, nb0, sc.particles, sc.params, sc.model)
-    nb = rollout.allocate(sc.model, st0.position, extra_capacity=8)
+    st0, nb = _start(sc)
     step = rollout.make_step(sc.model)
     K, C = args.time_steps, args.chunk
 
@@ -385,13 +394,7 @@ def part_schemes(args):
         return f
 
     def best_ms_per_step(fn):
-        jax.block_until_ready(fn(sig, st0, nb))
-        best = math.inf
-        for _ in range(args.repeats):
-            started = time.time()
-            jax.block_until_ready(fn(sig, st0, nb))
-            best = min(best, time.time() - started)
-        return 1e3 * best / K
+        return 1e3 * _best_wall_s(fn, (sig, st0, nb), args.repeats) / K
 
     sig = jnp.array([args.s1w, args.s2w])
     data = {"machine": machine(), "scene": {"inv_dx": args.inv_dx, "n": sc.particles.n}, "steps": K, "chunk": C,

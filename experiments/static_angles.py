@@ -25,6 +25,12 @@ OTHER_START = {60: "flat", 90: "tall", 120: "tall"}
 CHI_FACTOR = 4.0  # the scenes' default background-pressure rule (cases made with 2.0 before it changed)
 
 
+def _key(case: dict) -> tuple:
+    """What identifies a case in the JSON (cases from before a field existed get its old value)."""
+    return (case["angle_young"], case["variant"], case["start"], round(1 / case["dx"]), case["contact_line"],
+            case.get("no_slip", True), case.get("chi_factor", 2.0), case.get("wall_pressure", "adami"))
+
+
 def run_case(angle: int, variant: str, start: str, dx: float, t_end: float, contact_line: str = "smooth_image",
              no_slip: bool = True, wall_pressure: str = "traction") -> dict:
     s1w, s2w = WALL_TENSIONS[angle]
@@ -75,11 +81,8 @@ def main():
                 for start in args.starts:
                     start = OTHER_START[angle] if start == "other" else start
                     case = run_case(angle, variant, start, 1.0 / inv, args.t_end, contact_line, not args.free_slip, rule)
-                    key = (angle, variant, start, inv, contact_line, not args.free_slip, case["chi_factor"], rule)
                     data = json.loads(OUT.read_text()) if OUT.exists() else data  # other runs may have written
-                    data["cases"] = [c for c in data["cases"] if (c["angle_young"], c["variant"], c["start"],
-                                     round(1 / c["dx"]), c["contact_line"], c.get("no_slip", True),
-                                     c.get("chi_factor", 2.0), c.get("wall_pressure", "adami")) != key] + [case]
+                    data["cases"] = [c for c in data["cases"] if _key(c) != _key(case)] + [case]
                     OUT.write_text(json.dumps(data, indent=1))
                     print(f"1/dx={inv} {contact_line}/{variant}/{rule} {'free' if args.free_slip else 'no'}-slip "
                           f"θ_Y={angle} start={start}: "

@@ -123,26 +123,29 @@ def square_drop_summary(result) -> list[str]:
     return laplace_summary(result) + [f"spurious Ca    max|u| η/σ = {ca:.3g}"]
 
 
-def _late_mean(history: dict, key: str):
-    """Mean of ``history[key]`` over the last quarter of the run (records with t >= ¾ t_last),
-    or None if the key is not recorded."""
+def _late(history: dict, key: str):
+    """``(t, history[key])`` over the last quarter of the run (records with t >= ¾ t_last), or
+    None if the key is not recorded."""
     if not history or key not in history:
         return None
     t = np.asarray(history["t"], dtype=float)
     late = t >= t[0] + 0.75 * (t[-1] - t[0])
-    return float(np.mean(np.asarray(history[key], dtype=float)[late]))
+    return t[late], np.asarray(history[key], dtype=float)[late]
+
+
+def _late_mean(history: dict, key: str):
+    """Mean of ``history[key]`` over the last quarter of the run, or None if it is not recorded."""
+    window = _late(history, key)
+    return None if window is None else float(np.mean(window[1]))
 
 
 def _late_drift(history: dict, key: str):
     """Least-squares slope d(history[key])/dt over the last quarter of the run (None with fewer
     than three records there): how far the run still is from a steady value."""
-    if not history or key not in history:
+    window = _late(history, key)
+    if window is None or len(window[0]) < 3:
         return None
-    t = np.asarray(history["t"], dtype=float)
-    late = t >= t[0] + 0.75 * (t[-1] - t[0])
-    if late.sum() < 3:
-        return None
-    return float(np.polyfit(t[late], np.asarray(history[key], dtype=float)[late], 1)[0])
+    return float(np.polyfit(*window, 1)[0])
 
 
 def _final(result, key: str, fn):

@@ -2,8 +2,10 @@
 and the time-step criteria of METHOD.md §8."""
 from __future__ import annotations
 
+import functools
 import math
 
+import jax
 
 from .model import Model, Params, Particles, State
 from .neighbours import NeighbourSearch, shift_fn
@@ -15,6 +17,14 @@ def initial_state(state: State, nbrs, particles: Particles, params: Params, mode
     acc, rho, p = acceleration(state.position, state.velocity, nbrs, particles, params, model,
                                state.pressure)
     return state.replace(acceleration=acc, density=rho, pressure=p)
+
+
+@functools.lru_cache(maxsize=32)
+def jitted_initial_state(model: Model):
+    """`initial_state` jitted for ``model``: ``f(state, nbrs, particles, params) -> State``, for
+    host code. Run eagerly, its few hundred operations are dispatched one by one (10 s for the
+    default sessile drop, which jitting takes off the start of a run)."""
+    return jax.jit(lambda state, nbrs, particles, params: initial_state(state, nbrs, particles, params, model))
 
 
 def verlet_step(search: NeighbourSearch):

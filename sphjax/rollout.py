@@ -38,7 +38,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .integrate import initial_state, verlet_step
+from .integrate import jitted_initial_state, verlet_step
 from .model import Model, Params, Particles, Scene, State
 from .neighbours import NeighbourSearch
 
@@ -182,7 +182,7 @@ def run(scene: Scene, n_steps: int, params: Params | None = None, state: State |
     params = scene.params if params is None else params
     if state is None:
         nb0 = allocate(scene.model, scene.state.position)
-        state = initial_state(scene.state, nb0, scene.particles, params, scene.model)
+        state = jitted_initial_state(scene.model)(scene.state, nb0, scene.particles, params)
     if nbrs is None:
         nbrs = allocate(scene.model, state.position, extra_capacity)
     roll = _jitted(scene.model, int(n_steps), chunk, float(damping), observe, False)

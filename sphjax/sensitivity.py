@@ -74,7 +74,7 @@ import numpy as np
 
 from . import rollout
 from .drop_shape import contact_angle
-from .integrate import initial_state
+from .integrate import initial_state, jitted_initial_state
 from .model import Params, Scene, State
 
 __all__ = ["sensitivity", "calibrate", "finite_difference", "measure", "Calibration", "DEFAULTS"]
@@ -221,7 +221,7 @@ def _equilibrate(scene: Scene, params: Params, state: State | None, n_steps: int
     accelerations computed, when n_steps = 0 and no state is given)."""
     if state is None:
         nb = rollout.allocate(scene.model, scene.state.position)
-        state = initial_state(scene.state, nb, scene.particles, params, scene.model)
+        state = jitted_initial_state(scene.model)(scene.state, nb, scene.particles, params)
     if n_steps <= 0:
         return state
     state, _, _ = rollout.run(scene, n_steps, params, state, chunk=max(1, min(500, n_steps)))

@@ -40,7 +40,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from . import failures, validation
-from .integrate import initial_state, verlet_step
+from .integrate import jitted_initial_state, verlet_step
 from .model import Model, Scene, State
 from .neighbours import NeighbourSearch
 from .observables import run_observables
@@ -85,13 +85,6 @@ class Result:
 @functools.lru_cache(maxsize=32)
 def _search(model: Model) -> NeighbourSearch:
     return NeighbourSearch(model)
-
-
-@functools.lru_cache(maxsize=32)
-def _initial_state_fn(model: Model) -> Callable:
-    """`integrate.initial_state` jitted for ``model``. Run eagerly, its few hundred operations
-    are dispatched one by one: jitting it takes 10 s off the start of the default sessile drop."""
-    return jax.jit(lambda state, nbrs, particles, params: initial_state(state, nbrs, particles, params, model))
 
 
 @functools.lru_cache(maxsize=32)
@@ -153,7 +146,7 @@ def prepare(scene: Scene, extra_capacity: int = 0, state: State | None = None):
     if state is not None:
         return state, search.allocate(state.position, extra_capacity=extra_capacity)
     nbrs = search.allocate(scene.state.position, extra_capacity=extra_capacity)
-    return _initial_state_fn(scene.model)(scene.state, nbrs, scene.particles, scene.params), nbrs
+    return jitted_initial_state(scene.model)(scene.state, nbrs, scene.particles, scene.params), nbrs
 
 
 def _restore_nbrs(model: Model, stored: dict):
