@@ -18,11 +18,12 @@ import pathlib
 import platform
 import time
 
+import h5py
 import numpy as np
 from matplotlib.figure import Figure
 
 import sphjax
-from sphjax import io, observables, plotting, theory
+from sphjax import io, observables, plotting, shape_fit, theory
 
 RESULTS = pathlib.Path(__file__).parent / "results"
 
@@ -45,9 +46,9 @@ def _save(fig, name):
     fig.savefig(_out(name), dpi=110, bbox_inches="tight")
 
 
-def _run(scene, t_end, n_records=60):
+def _run(scene, t_end, n_records=60, out=None):
     started = time.time()
-    result = sphjax.simulate(scene, t_end, n_records=n_records, progress=False)
+    result = sphjax.simulate(scene, t_end, n_records=n_records, progress=False, out=out, snapshot_every=1)
     return result, time.time() - started
 
 
@@ -125,44 +126,98 @@ def fig6(args):
     _out("paper_fig6.json").write_text(json.dumps(out, indent=1))
 
 
+def _fig7_h5(args, eo):
+    return pathlib.Path(args.snapshots) / f"fig7_eo{eo:g}_dx{args.dx}{TAG}.h5"
+
+
+def _fitted_angles(h5, scene, every=4):
+    """(t, Young–Laplace angle, rms distance / Δx) of every ``every``-th snapshot of ``h5`` and its last."""
+    with h5py.File(h5, "r") as f:
+        n = len(f["snapshots"])
+    rows = []
+    for index in sorted(set(range(0, n, every)) | {n - 1}):
+        state, attrs = io.read_snapshot(h5, index)
+        fit = shape_fit.young_laplace_angle(state, scene)
+        rows.append((float(attrs["time"]), fit["angle"], fit["rms_distance"]))
+    return rows
+
+
+def _fig7_case(eo, scene, history, state, wall, steps, h5=None):
+    late = history["t"] >= 0.75 * history["t"][-1]
+    e0 = theory.cap_height_small_eotvos(1.0, 90.0)
+    if h5:
+        fitted = _fitted_angles(h5, scene)
+    else:
+        fit = shape_fit.young_laplace_angle(state, scene)
+        fitted = [(float(state.time), fit["angle"], fit["rms_distance"])]
+    late_fit = [a for t, a, _ in fitted if t >= 0.75 * history["t"][-1]]
+    return {"eotvos": eo, "e_over_e0": float(np.mean(history["drop_height"][late])) / e0,
+            "angle_fit": float(np.mean(late_fit)),
+            "angle_circle": float(np.mean(history["contact_angle"][late])),
+            "exact": theory.sessile_drop_height_ratio(eo, 90.0), "wall_time_s": wall,
+            "n_particles": scene.particles.n, "steps": steps,
+            "history": {"t": [float(t) for t in history["t"]],
+                        "e_over_e0": [float(e) / e0 for e in history["drop_height"]],
+                        "angle_circle": [float(a) for a in history["contact_angle"]],
+                        "t_fit": [t for t, _, _ in fitted], "angle_fit": [a for _, a, _ in fitted],
+                        "rms_fit": [r for _, _, r in fitted]}}
+
+
 def fig7(args):
-    """Fig. 7: e/e0 against Eo with the asymptotes (paper eqs. 10, 11) and the exact 2-D solution."""
+    """Fig. 7: e/e0 against Eo with the asymptotes (paper eqs. 10, 11) and the exact 2-D solution.
+
+    The contact angle of a flattened drop is measured by the Young–Laplace shape fit
+    (`sphjax.shape_fit`; the circle fit of `contact_angle` is kept as "angle_circle" and is
+    meaningless once gravity flattens the drop). With --snapshots every case keeps an HDF5 file
+    and the fit runs on its snapshots; --from-snapshots re-measures those files without running.
+    """
     dx = 1.0 / args.dx
     out = {"dx": dx, "variant": args.variant, "contact_line": args.contact_line, **_machine(), "cases": []}
     if args.replot:
         return plot_fig7(json.loads(_out("paper_fig7.json").read_text()))
+    if args.from_snapshots and not args.snapshots:
+        raise SystemExit("--from-snapshots needs --snapshots DIR")
     for eo in args.eo:
-        scene = sphjax.scenes.spreading_drop(eotvos=eo, dx=dx, wall_stress=args.variant,
-                                             contact_line=args.contact_line)
-        r, wall = _run(scene, args.t_end or scene.info["t_end"], n_records=40)
-        late = r.history["t"] >= 0.75 * r.history["t"][-1]
-        e0 = theory.cap_height_small_eotvos(1.0, 90.0)
-        case = {"eotvos": eo, "e_over_e0": float(np.mean(r.history["drop_height"][late])) / e0,
-                "angle": float(np.mean(r.history["contact_angle"][late])),
-                "exact": theory.sessile_drop_height_ratio(eo, 90.0), "wall_time_s": wall,
-                "n_particles": scene.particles.n, "steps": r.stats["steps"],
-                "history": {"t": [float(t) for t in r.history["t"]],
-                            "e_over_e0": [float(e) / e0 for e in r.history["drop_height"]],
-                            "angle": [float(a) for a in r.history["contact_angle"]]}}
+        h5 = _fig7_h5(args, eo) if args.snapshots else None
+        if args.from_snapshots:
+            scene = io.scene_from_file(h5)
+            meta = io.read_result_meta(h5)
+            history, (state, _) = io.read_history(h5), io.read_snapshot(h5, -1)
+            wall, steps = meta["stats"].get("wall_time"), meta["stats"].get("steps")
+        else:
+            scene = sphjax.scenes.spreading_drop(eotvos=eo, dx=dx, wall_stress=args.variant,
+                                                 contact_line=args.contact_line)
+            if h5:
+                h5.parent.mkdir(parents=True, exist_ok=True)
+            r, wall = _run(scene, args.t_end or scene.info["t_end"], n_records=40, out=h5)
+            history, state, steps = r.history, r.state, r.stats["steps"]
+        case = _fig7_case(eo, scene, history, state, wall, steps, h5)
         out["cases"].append(case)
-        print(f"Eo={eo}: e/e0 = {case['e_over_e0']:.4f} (exact {case['exact']:.4f}), θ = {case['angle']:.1f}°, {wall:.0f} s",
-              flush=True)
+        print(f"Eo={eo}: e/e0 = {case['e_over_e0']:.4f} (exact {case['exact']:.4f}), "
+              f"θ = {case['angle_fit']:.1f}° (shape fit)", flush=True)
         _out("paper_fig7.json").write_text(json.dumps(out, indent=1))
     plot_fig7(out)
 
 
 def plot_fig7(out):
-    """Draw Fig. 7 from the numbers in ``out`` (the content of paper_fig7.json)."""
+    """Draw Fig. 7 from the numbers in ``out`` (the content of paper_fig7.json): e/e0 against Eo,
+    and the late contact angle of the Young–Laplace shape fit (where the cases have one)."""
     eo_line = np.logspace(-3, np.log10(20), 60)
-    fig = Figure(figsize=(6, 4))
-    ax = fig.subplots()
+    cases = out["cases"]
+    fig = Figure(figsize=(6, 6))
+    ax, ax_angle = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
     ax.semilogx(eo_line, [theory.sessile_drop_height_ratio(e, 90.0) for e in eo_line], "k-", label="exact 2-D")
     ax.semilogx(eo_line, np.ones_like(eo_line), "k--", lw=0.8, label="eq. 10 (Eo ≪ 1)")
     ax.semilogx(eo_line, [theory.puddle_height(1.0, 1.0, e, 90.0) / theory.cap_height_small_eotvos(1.0, 90.0)
                           for e in eo_line], "k:", label="eq. 11 (Eo ≫ 1)")
-    ax.semilogx([c["eotvos"] for c in out["cases"]], [c["e_over_e0"] for c in out["cases"]], "o", label="sphjax")
-    ax.set_ylim(0, 1.2), ax.set_xlabel("Eo = Δρ g R₀²/σ"), ax.set_ylabel("e / e₀"), ax.legend()
+    ax.semilogx([c["eotvos"] for c in cases], [c["e_over_e0"] for c in cases], "o", label="sphjax")
+    ax.set_ylim(0, 1.2), ax.set_ylabel("e / e₀"), ax.legend()
     ax.set_title(f"Fig. 7: spreading under gravity, Δx = {out['dx']:.3g}")
+    fitted = [c for c in cases if "angle_fit" in c]
+    ax_angle.axhline(90.0, color="k", lw=0.8, label="Young (90°)")
+    ax_angle.semilogx([c["eotvos"] for c in fitted], [c["angle_fit"] for c in fitted], "o", label="shape fit")
+    ax_angle.set_ylim(70, 110), ax_angle.set_ylabel("θ (°)"), ax_angle.set_xlabel("Eo = Δρ g R₀²/σ")
+    ax_angle.legend()
     _save(fig, "paper_fig7_spreading.png")
 
 
@@ -176,6 +231,10 @@ def main():
                     help="fig6/fig7: contact-line treatment")
     ap.add_argument("--eo", type=float, nargs="+", default=[0.001, 0.1, 1.0, 5.0, 20.0])
     ap.add_argument("--replot", action="store_true", help="fig7: redraw from the saved JSON")
+    ap.add_argument("--snapshots", default=None, help="fig7: folder for one HDF5 file per case "
+                    "(a snapshot at every record, for re-measuring later)")
+    ap.add_argument("--from-snapshots", action="store_true",
+                    help="fig7: re-measure the cases from the HDF5 files in --snapshots, without running")
     ap.add_argument("--tag", default="", help="suffix of the output files (e.g. _dx20)")
     args = ap.parse_args()
     global TAG

@@ -1,6 +1,7 @@
 """Measured quantities: kinetic energy per phase, density error, Laplace jump, drop geometry.
 
-Every function takes ``(state, scene)`` (or arrays) and is jittable unless it says otherwise.
+Every function takes ``(state, scene)`` (or arrays) and is jittable unless it says otherwise
+(`young_laplace_angle`, the contact angle of a drop under gravity, is a host-side shape fit).
 """
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import numpy as np
 from .drop_shape import base_width, contact_angle, contact_angle_simple, drop_height  # noqa: F401
 from .model import Model, Params, Particles, Scene, State
 from .neighbours import displacement_fn
+from .shape_fit import young_laplace_angle  # noqa: F401  (host-side: the angle of a drop under gravity)
 
 
 def kinetic_energy(state: State, particles: Particles, model: Model):

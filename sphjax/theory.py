@@ -256,6 +256,36 @@ def sessile_drop_2d(eotvos, theta_deg=90.0, R0=1.0):
             "apex_curvature": math.exp(log_k0) / R0, "area": area * R0 ** 2}
 
 
+def sessile_drop_2d_profile(eotvos, theta_deg=90.0, R0=1.0, n=200):
+    """Right half of the exact 2-D sessile-drop outline of `sessile_drop_2d`: arrays ``(x, y)``.
+
+    The same arc-length equations, dx/ds = cos φ, dz/ds = sin φ, dφ/ds = κ0 + z/l_c², integrated
+    (scipy ``solve_ivp``, rtol 1e-10) from the apex (x = 0) to the contact point (φ = θ), with κ0
+    from `sessile_drop_2d`; returned at ``n`` arc-length points, x from the symmetry axis and
+    y = e − z the height above the wall (y[0] = e at the apex, y[-1] = 0 at the contact line).
+    """
+    drop = sessile_drop_2d(eotvos, theta_deg, R0)
+    theta = _angle(theta_deg)
+    n = int(n)
+    if n < 2:
+        raise ValueError(f"n must be an integer >= 2, got {n}")
+    k0, inv_lc2 = drop["apex_curvature"], eotvos / R0**2
+
+    def rhs(_, u):
+        return [math.cos(u[2]), math.sin(u[2]), k0 + inv_lc2 * u[1]]
+
+    def contact(_, u):
+        return u[2] - theta
+    contact.terminal = True
+
+    # the arc is shorter than the base plus the height, each below R0 + the puddle's width
+    s_max = 4.0 * (R0 + math.pi * R0**2 / (2.0 * drop["height"]))
+    sol = integrate.solve_ivp(rhs, (0.0, s_max), [0.0, 0.0, 0.0], events=contact, dense_output=True,
+                              rtol=1e-10, atol=1e-12)
+    x, z, _ = sol.sol(np.linspace(0.0, sol.t_events[0][0], n))
+    return x, drop["height"] - z
+
+
 def sessile_drop_height_ratio(eotvos, theta_deg=90.0):
     """e/e0: exact sessile-drop height (sessile_drop_2d) over the paper eq. 10 cap height e0."""
     return sessile_drop_2d(eotvos, theta_deg)["height"] / cap_height_small_eotvos(1.0, theta_deg)

@@ -156,11 +156,30 @@ def test_sessile_drop_scales_with_R0():
     assert scaled["apex_curvature"] == pytest.approx(unit["apex_curvature"] / 3.0, rel=1e-12)
 
 
+@pytest.mark.parametrize("eotvos, theta", [(1.0, 90.0), (10.0, 60.0), (2.0, 135.0)])
+def test_sessile_drop_profile_closes_on_the_drop(eotvos, theta):
+    drop = theory.sessile_drop_2d(eotvos, theta)
+    x, y = theory.sessile_drop_2d_profile(eotvos, theta, n=4000)
+    assert (x[0], y[0]) == pytest.approx((0.0, drop["height"]), abs=1e-12)
+    assert (x[-1], y[-1]) == pytest.approx((drop["half_width"], 0.0), abs=1e-7)
+    area = 2.0 * abs(np.trapezoid(x, y))  # 2 ∫ x dy over the right half
+    assert area == pytest.approx(math.pi / 2, rel=1e-5)
+
+
+def test_sessile_drop_profile_is_the_circular_cap_at_small_eotvos():
+    cap = theory.circular_cap(math.pi / 2, 120.0)
+    x, y = theory.sessile_drop_2d_profile(1e-5, 120.0)
+    centre_y = -cap["R"] * math.cos(math.radians(120.0))
+    assert np.hypot(x, y - centre_y) == pytest.approx(np.full_like(x, cap["R"]), rel=2e-5)
+
+
 def test_sessile_drop_input_validation():
     with pytest.raises(ValueError, match="eotvos"):
         theory.sessile_drop_2d(0.0)
     with pytest.raises(ValueError, match="theta_deg"):
         theory.sessile_drop_2d(1.0, 180.0)
+    with pytest.raises(ValueError, match="n must be"):
+        theory.sessile_drop_2d_profile(1.0, 90.0, n=1)
     with pytest.raises(ValueError, match="area"):
         theory.circular_cap(-1.0, 90.0)
 

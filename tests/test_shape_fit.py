@@ -1,0 +1,51 @@
+"""Young–Laplace shape fit (2-D ADSA) on lattice drops cut from the exact outline."""
+import functools
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from sphjax import drop_shape, shape_fit, theory
+from sphjax.scenes.wetting import spreading_drop
+
+
+@functools.lru_cache(maxsize=None)
+def _lattice_drop(eotvos, theta, inv_dx):
+    """The spreading-drop channel with the lattice points inside the exact outline as the drop."""
+    base = spreading_drop(eotvos=eotvos, dx=1.0 / inv_dx)
+    x_half, y_half = theory.sessile_drop_2d_profile(eotvos, theta, n=4000)
+    x = np.asarray(base.state.position)
+    wall = np.asarray(base.particles.is_wall)
+    # the outline is a graph x(y) on either side of the equator: inside = between its two branches
+    top = int(np.argmax(x_half))
+    below = np.interp(x[:, 1], y_half[top:][::-1], x_half[top:][::-1], left=np.nan, right=np.nan)
+    above = np.interp(x[:, 1], y_half[:top + 1][::-1], x_half[:top + 1][::-1], left=np.nan, right=np.nan)
+    half = np.where(x[:, 1] < y_half[top], below, above)
+    inside = np.abs(x[:, 0] - base.info["centre_x"]) < np.nan_to_num(half, nan=-1.0)
+    phase = np.where(wall, 2, np.where(inside, 0, 1))
+    return base.replace(particles=base.particles.replace(phase=jnp.asarray(phase)))
+
+
+@pytest.mark.parametrize("theta", [60.0, 90.0, 120.0])
+@pytest.mark.parametrize("eotvos, tol", [(1.0, 1.0), (10.0, 3.0)])
+def test_fit_recovers_the_angle_of_a_lattice_drop_under_gravity(eotvos, tol, theta):
+    scene = _lattice_drop(eotvos, theta, 20)
+    fit = shape_fit.young_laplace_angle(scene.state, scene)
+    assert fit["angle"] == pytest.approx(theta, abs=tol)
+    assert fit["rms_distance"] < 0.5  # the lattice staircase: ~dx/4 from the outline
+    assert fit["height"] == pytest.approx(float(drop_shape.drop_height(scene.state, scene)), abs=scene.model.dx)
+
+
+def test_fit_sees_what_the_circle_fit_misses():
+    # At Eo = 10 the 90° drop is a puddle: a circle through its outline meets the wall at ~20°.
+    scene = _lattice_drop(10.0, 90.0, 20)
+    assert float(drop_shape.contact_angle(scene.state, scene)) < 30.0
+    assert shape_fit.young_laplace_angle(scene.state, scene)["angle"] == pytest.approx(90.0, abs=3.0)
+
+
+def test_fit_input_validation():
+    scene = _lattice_drop(1.0, 90.0, 20)
+    with pytest.raises(ValueError, match="eotvos"):
+        shape_fit.young_laplace_angle(scene.state, scene, eotvos=0.0)
+    with pytest.raises(ValueError, match="bounds"):
+        shape_fit.young_laplace_angle(scene.state, scene, bounds=(100.0, 90.0))
