@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import importlib
 import math
 import pathlib
 import platform
@@ -37,7 +36,7 @@ import jax.numpy as jnp
 import numpy as np
 
 import sphjax
-from sphjax import rollout
+from sphjax import measured_window, rollout
 from sphjax.drop_shape import contact_angle
 from sphjax.integrate import initial_state
 
@@ -201,7 +200,6 @@ def part_equilibrium(args):
     """One batch from the equilibrated state: σ¹ʷ = σ + {±0.05, ±0.1, ±0.2}, σ²ʷ = σ ± 0.1 and the
     centre, run for ``window``; the angle sampled every chunk. Post hoc: the central difference
     of the window-averaged angle for each δ and each (window length, averaged fraction)."""
-    sens = importlib.import_module("sphjax.sensitivity")  # the module, even once sphjax.sensitivity is the function
     sc = scene_for(args)
     dt = float(sc.params.dt)
     C = args.chunk
@@ -216,8 +214,8 @@ def part_equilibrium(args):
     s2 = np.array([args.s2w + (o if i == 1 else 0.0) for i, o in offsets])
     pb = jax.tree.map(lambda a: jnp.broadcast_to(a, (B,) + a.shape), sc.params).replace(
         sigma_1w=jnp.asarray(s1), sigma_2w=jnp.asarray(s2))
-    obs = sens._observable_for(contact_angle, sc)
-    fn = sens._batched_window_fn(sc.model, n_w, C, float(args.dampings[0]), obs)
+    obs = measured_window.observable_for(contact_angle, sc)
+    fn = measured_window.batched_window_fn(sc.model, n_w, C, float(args.dampings[0]), obs)
     nb = rollout.allocate(sc.model, st_eq.position, extra_capacity=8)
     bcast = lambda t: jax.tree.map(lambda a: jnp.broadcast_to(a, (B,) + jnp.shape(a)), t)  # noqa: E731
     started = time.time()
@@ -278,11 +276,10 @@ def plot_equilibrium(data):
 def part_calibrate(args):
     """Equilibrate, measure the equilibrium sensitivity (default method), then calibrate σ¹ʷ to
     each target from that state (warm starts)."""
-    sens = importlib.import_module("sphjax.sensitivity")  # the module, even once sphjax.sensitivity is the function
     sc = scene_for(args)
     started = time.time()
     eq = sphjax.simulate(sc, args.t_eq, n_records=10, progress=False)
-    angle, grads, state, info = sens.sensitivity(sc, float(eq.state.time) + args.window, window=args.window,
+    angle, grads, state, info = sphjax.sensitivity(sc, float(eq.state.time) + args.window, window=args.window,
                                                  state=eq.state, return_state=True, return_info=True)
     data = {"machine": machine(), "scene": {"inv_dx": args.inv_dx, "sigma_1w": args.s1w, "sigma_2w": args.s2w,
                                              "variant": args.variant, "n": sc.particles.n, "dt": float(sc.params.dt)},
@@ -293,7 +290,7 @@ def part_calibrate(args):
     print("sensitivity", angle, grads, flush=True)
     for target in args.targets:
         started = time.time()
-        fit = sens.calibrate(sc, target, wrt="sigma_1w", steps=15, window=args.window, state=state,
+        fit = sphjax.calibrate(sc, target, wrt="sigma_1w", steps=15, window=args.window, state=state,
                              initial_slope=grads["sigma_1w"], progress=True)
         data["fits"][str(target)] = {"value": fit.value, "angle": fit.angle, "converged": fit.converged,
                                      "young": fit.young, "history": fit.history, "wall_s": time.time() - started,

@@ -11,7 +11,8 @@ jax.config.update("jax_enable_x64", True)  # float64 available; each scene picks
 from . import failures, io, observables, scenes, theory  # noqa: E402
 from .batch import sweep  # noqa: E402
 from .model import Domain, Model, Params, Particles, Scene, State  # noqa: E402
-from .sensitivity import calibrate, sensitivity  # noqa: E402
+from .calibration import calibrate  # noqa: E402
+from .sensitivity import sensitivity  # noqa: E402
 from .simulate import Result, SimulationError, resume, simulate  # noqa: E402
 
 __version__ = "0.1.0"

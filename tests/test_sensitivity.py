@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import sphjax
+from sphjax import calibration
 sens = importlib.import_module("sphjax.sensitivity")  # the module, even once sphjax.sensitivity is the function
 
 # A short window straight from the initial rectangle (no equilibration): 0.1 time units =
@@ -82,9 +83,9 @@ def test_calibrate_loop_reaches_target(scene, monkeypatch):
     def fake_measure(current, t_end, state=None, **kw):
         return theta(float(current.params.sigma_1w)), state.replace(time=state.time * 0 + t_end)
 
-    monkeypatch.setattr(sens, "sensitivity", fake_sensitivity)
-    monkeypatch.setattr(sens, "measure", fake_measure)
-    fit = sens.calibrate(scene, 120.0, wrt="sigma_1w", steps=15, tol=0.1)
+    monkeypatch.setattr(calibration, "sensitivity", fake_sensitivity)
+    monkeypatch.setattr(calibration, "measure", fake_measure)
+    fit = calibration.calibrate(scene, 120.0, wrt="sigma_1w", steps=15, tol=0.1)
     assert fit.converged and abs(fit.angle - 120.0) < 0.1
     values = fit.history["values"]["sigma_1w"]
     assert len(values) == len(fit.history["angle"]) == len(fit.history["loss"]) <= 16
@@ -102,4 +103,4 @@ def test_stencil_slope_is_least_squares():
 
 def test_calibrate_rejects_bad_target(scene):
     with pytest.raises(ValueError, match="target_angle"):
-        sens.calibrate(scene, 190.0)
+        calibration.calibrate(scene, 190.0)
