@@ -42,7 +42,6 @@ import platform
 import sys
 import time as _time
 import warnings
-import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import h5py
@@ -50,6 +49,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from . import xdmf
 from .model import Params, Scene, State
 
 SNAPSHOT_FIELDS = ("position", "velocity", "density", "pressure")  # what `last_state` reads
@@ -311,43 +311,13 @@ def write_result(path, result, snapshots=None):
 # ----------------------------------------------------------------------------- XDMF
 
 
-def _data_item(parent, h5name: str, ds: h5py.Dataset):
-    """A DataItem pointing at dataset ``ds`` of file ``h5name``."""
-    kind = "Int" if np.issubdtype(ds.dtype, np.integer) else "Float"
-    item = ET.SubElement(parent, "DataItem", Dimensions=" ".join(map(str, ds.shape)), NumberType=kind,
-                         Precision=str(ds.dtype.itemsize), Format="HDF")
-    item.text = f"{h5name}:{ds.name}"
-
-
-def _xdmf_grid(collection, h5name: str, snap: h5py.Group):
-    """One Polyvertex grid for one snapshot group."""
-    pos = snap["position"]
-    n, dim = pos.shape
-    grid = ET.SubElement(collection, "Grid", Name=snap.name.rsplit("/", 1)[-1], GridType="Uniform")
-    ET.SubElement(grid, "Time", Value=repr(float(snap.attrs["time"])))
-    ET.SubElement(grid, "Topology", TopologyType="Polyvertex", NumberOfElements=str(n), NodesPerElement="1")
-    geometry = ET.SubElement(grid, "Geometry", GeometryType="XYZ" if dim == 3 else "XY")
-    _data_item(geometry, h5name, pos)
-    for name in ("velocity", "density", "pressure", "phase"):
-        ds = snap[name]
-        attr = ET.SubElement(grid, "Attribute", Name=name, Center="Node",
-                             AttributeType="Vector" if ds.ndim == 2 else "Scalar")
-        _data_item(attr, h5name, ds)
-
-
 def write_xdmf(path) -> Path:
-    """Write ``<path>.xdmf`` describing the snapshots of HDF5 file ``path``; return its path."""
+    """Write ``<path>.xdmf`` describing the snapshots of HDF5 file ``path`` (`sphjax.xdmf`); return its path."""
     path = Path(path)
-    root = ET.Element("Xdmf", Version="2.0")
-    domain = ET.SubElement(root, "Domain")
-    collection = ET.SubElement(domain, "Grid", Name="particles", GridType="Collection", CollectionType="Temporal")
     with _open_file(path, "r") as f:
-        for key in sorted(f["snapshots"]):
-            _xdmf_grid(collection, path.name, f["snapshots"][key])
-    ET.indent(root)
+        text = xdmf.describe_snapshots(f, path.name)
     out = path.with_suffix(".xdmf")
-    out.write_text('<?xml version="1.0" ?>\n<!DOCTYPE Xdmf SYSTEM "Xdmf.dtd" []>\n'
-                   + ET.tostring(root, encoding="unicode") + "\n")
+    out.write_text(text)
     return out
 
 
