@@ -157,7 +157,8 @@ def _final(result, key: str, fn):
 
 def drop_on_wall_summary(result) -> list[str]:
     """Sessile and spreading drops: the contact angle (mean over the last quarter of the
-    history, `sphjax.observables.contact_angle`) against Young's law, the final height and base
+    history, `sphjax.observables.contact_angle`; under gravity, Eo > 0, the Young–Laplace
+    outline fit `observables.young_laplace_angle` of the final state) against Young's law, the final height and base
     against ``info["theory"]`` (circular cap; exact 2-D Young–Laplace drop for Eo > 0), and the
     final kinetic energy of the drop. The angle's drift (slope over the same window) is called
     steady below 0.1° per unit time: the window's mean then moves by less than a tenth of a
@@ -166,22 +167,25 @@ def drop_on_wall_summary(result) -> list[str]:
     scene, history = result.scene, result.history
     info = scene.info
     young = float(info["young_angle"])
-    angle = _late_mean(history, "contact_angle")
-    if angle is None:
+    eotvos = float(info.get("eotvos", 0.0))
+    angle = None if eotvos > 0 else _late_mean(history, "contact_angle")
+    if eotvos > 0:  # not a circular cap: fit the Young–Laplace outline instead of a circle
+        angle = observables.young_laplace_angle(result.state, scene)["angle"]
+        where = "Young–Laplace outline fit, final state"
+    elif angle is None:
         angle, where = float(observables.contact_angle(result.state, scene)), "final state"
     else:
         t = np.asarray(history["t"], dtype=float)
         where = f"mean over t = {t[0] + 0.75 * (t[-1] - t[0]):.3g}–{t[-1]:.3g}"
     lines = [f"contact angle  measured {angle:.2f}°   Young's law {young:.2f}°   "
              f"(error {angle - young:+.2f}°, {where})"]
-    drift = _late_drift(history, "contact_angle")
+    drift = None if eotvos > 0 else _late_drift(history, "contact_angle")
     if drift is not None:
         lines.append(f"angle drift    {drift:+.3f}° per unit time over that window "
                      f"({'steady' if abs(drift) < 0.1 else 'still relaxing: run longer'})")
     theory = info.get("theory", {})
     height = _final(result, "drop_height", observables.drop_height)
     base = _final(result, "base_width", observables.base_width)
-    eotvos = float(info.get("eotvos", 0.0))
     label = f"exact 2-D drop (Eo = {eotvos:.3g})" if eotvos > 0 else "circular cap"
     if "height" in theory:
         lines.append(f"drop height    measured {height:.4g}   {label} {theory['height']:.4g}   "

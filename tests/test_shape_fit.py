@@ -5,8 +5,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from sphjax import drop_shape, shape_fit, theory
+from sphjax import cli, drop_shape, shape_fit, theory
 from sphjax.scenes.wetting import spreading_drop
+from sphjax.simulate import Result
 
 
 @functools.lru_cache(maxsize=None)
@@ -49,3 +50,10 @@ def test_fit_input_validation():
         shape_fit.young_laplace_angle(scene.state, scene, eotvos=0.0)
     with pytest.raises(ValueError, match="bounds"):
         shape_fit.young_laplace_angle(scene.state, scene, bounds=(100.0, 90.0))
+
+
+def test_cli_summary_of_a_drop_under_gravity_reports_the_outline_fit():
+    scene = _lattice_drop(10.0, 90.0, 20)
+    lines = cli.drop_on_wall_summary(Result(scene.state, {}, scene, {}))
+    angle = float(lines[0].split("measured")[1].split("°")[0])
+    assert angle == pytest.approx(90.0, abs=3.0) and "outline fit" in lines[0]
