@@ -174,7 +174,10 @@ def test_spreading_summary_compares_with_the_exact_drop():
                "drop_height": np.array([1.0, 0.98 * ref["height"]]), "base_width": np.array([2.0, 2 * ref["half_width"]]),
                "kinetic_energy": np.array([[0.0, 0.0], [1e-3, 0.0]])}
     text = "\n".join(cli.summary_lines(_fake_result(scene, history)))
-    assert "measured 91.00°" in text and "Young's law 90.00°" in text
+    # under gravity the angle is the outline fit of the final state, not the recorded circle fit
+    # (its value is tested in test_shape_fit); no drift line, which would be the circle fit's
+    assert "Young–Laplace outline fit" in text and "Young's law 90.00°" in text and "measured 91.00°" not in text
+    assert "angle drift" not in text
     assert "exact 2-D drop (Eo = 1)" in text and "error -2.00 %" in text and "error +0.00 %" in text
 
 
