@@ -168,18 +168,20 @@ def drop_on_wall_summary(result) -> list[str]:
     info = scene.info
     young = float(info["young_angle"])
     eotvos = float(info.get("eotvos", 0.0))
-    angle = None if eotvos > 0 else _late_mean(history, "contact_angle")
+    drift = None
     if eotvos > 0:  # not a circular cap: fit the Young–Laplace outline instead of a circle
         angle = observables.young_laplace_angle(result.state, scene)["angle"]
         where = "Young–Laplace outline fit, final state"
-    elif angle is None:
-        angle, where = float(observables.contact_angle(result.state, scene)), "final state"
     else:
-        t = np.asarray(history["t"], dtype=float)
-        where = f"mean over t = {t[0] + 0.75 * (t[-1] - t[0]):.3g}–{t[-1]:.3g}"
+        angle = _late_mean(history, "contact_angle")
+        drift = _late_drift(history, "contact_angle")
+        if angle is None:
+            angle, where = float(observables.contact_angle(result.state, scene)), "final state"
+        else:
+            t = np.asarray(history["t"], dtype=float)
+            where = f"mean over t = {t[0] + 0.75 * (t[-1] - t[0]):.3g}–{t[-1]:.3g}"
     lines = [f"contact angle  measured {angle:.2f}°   Young's law {young:.2f}°   "
              f"(error {angle - young:+.2f}°, {where})"]
-    drift = None if eotvos > 0 else _late_drift(history, "contact_angle")
     if drift is not None:
         lines.append(f"angle drift    {drift:+.3f}° per unit time over that window "
                      f"({'steady' if abs(drift) < 0.1 else 'still relaxing: run longer'})")

@@ -24,6 +24,7 @@ import functools
 import math
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 from scipy import optimize, spatial
 
@@ -41,14 +42,25 @@ def _outline(eotvos: float, theta_deg: float, r0: float):
     return np.concatenate([np.stack([x, y], 1), np.stack([-x, y], 1)])
 
 
-def _points(state: State, scene: Scene):
-    points, weights = jax.jit(functools.partial(interface_points, scene=scene))(state)
+def _interface(state: State, scene: Scene):
+    """Interface points, weights and the drop's axis x (mean of its unwrapped positions)."""
+    points, weights = interface_points(state, scene)
     x_drop, _ = _unwrapped(state, scene)
-    axis = float(np.mean(np.asarray(x_drop)[:, 0]))
+    return points, weights, jnp.mean(x_drop[:, 0])
+
+
+_COMPILED: list = [None, None]  # the last scene and its jitted `_interface`: a run's snapshots share it
+
+
+def _points(state: State, scene: Scene):
+    """Host copies of the interface points with nonzero weight, their weights, and the axis."""
+    if _COMPILED[0] is not scene:
+        _COMPILED[:] = [scene, jax.jit(functools.partial(_interface, scene=scene))]
+    points, weights, axis = _COMPILED[1](state)
     points = np.asarray(points, dtype=float)
     weights = np.asarray(weights, dtype=float)
     keep = weights > 0
-    return points[keep], weights[keep], axis
+    return points[keep], weights[keep], float(axis)
 
 
 def young_laplace_angle(state: State, scene: Scene, eotvos: float | None = None,
