@@ -130,27 +130,26 @@ def _fig7_h5(args, eo):
     return pathlib.Path(args.snapshots) / f"fig7_eo{eo:g}_dx{args.dx}{TAG}.h5"
 
 
+def _fit_row(state, scene):
+    """(t, Young–Laplace angle, rms distance / Δx) of one state."""
+    fit = shape_fit.young_laplace_angle(state, scene)
+    return float(state.time), fit["angle"], fit["rms_distance"]
+
+
 def _fitted_angles(h5, scene, every=4):
-    """(t, Young–Laplace angle, rms distance / Δx) of every ``every``-th snapshot of ``h5`` and its last."""
+    """`_fit_row` of every ``every``-th snapshot of ``h5`` and of its last."""
     with h5py.File(h5, "r") as f:
         n = len(f["snapshots"])
-    rows = []
-    for index in sorted(set(range(0, n, every)) | {n - 1}):
-        state, attrs = io.read_snapshot(h5, index)
-        fit = shape_fit.young_laplace_angle(state, scene)
-        rows.append((float(attrs["time"]), fit["angle"], fit["rms_distance"]))
-    return rows
+    return [_fit_row(io.read_snapshot(h5, index)[0], scene) for index in sorted(set(range(0, n, every)) | {n - 1})]
 
 
 def _fig7_case(eo, scene, history, state, wall, steps, h5=None):
-    late = history["t"] >= 0.75 * history["t"][-1]
+    """The numbers of one case; the angle fit runs on the snapshots in ``h5`` if given, else on ``state``."""
+    t_late = 0.75 * history["t"][-1]
+    late = history["t"] >= t_late
     e0 = theory.cap_height_small_eotvos(1.0, 90.0)
-    if h5:
-        fitted = _fitted_angles(h5, scene)
-    else:
-        fit = shape_fit.young_laplace_angle(state, scene)
-        fitted = [(float(state.time), fit["angle"], fit["rms_distance"])]
-    late_fit = [a for t, a, _ in fitted if t >= 0.75 * history["t"][-1]]
+    fitted = _fitted_angles(h5, scene) if h5 else [_fit_row(state, scene)]
+    late_fit = [a for t, a, _ in fitted if t >= t_late]
     return {"eotvos": eo, "e_over_e0": float(np.mean(history["drop_height"][late])) / e0,
             "angle_fit": float(np.mean(late_fit)),
             "angle_circle": float(np.mean(history["contact_angle"][late])),
@@ -182,7 +181,7 @@ def fig7(args):
         if args.from_snapshots:
             scene = io.scene_from_file(h5)
             meta = io.read_result_meta(h5)
-            history, (state, _) = io.read_history(h5), io.read_snapshot(h5, -1)
+            history, state = io.read_history(h5), None  # the fit reads the snapshots
             wall, steps = meta["stats"].get("wall_time"), meta["stats"].get("steps")
         else:
             scene = sphjax.scenes.spreading_drop(eotvos=eo, dx=dx, wall_stress=args.variant,
