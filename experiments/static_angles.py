@@ -64,7 +64,7 @@ def run_case(angle: int, variant: str, start: str, dx: float, t_end: float, cont
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--dx", type=int, nargs="+", default=[20], help="1/dx values")
-    ap.add_argument("--variants", nargs="+", default=["B", "A"])
+    ap.add_argument("--variants", nargs="+", default=["C", "B"])
     ap.add_argument("--angles", type=int, nargs="+", default=[60, 90, 120])
     ap.add_argument("--starts", nargs="+", default=["rectangle", "other"])
     ap.add_argument("--t-end", type=float, default=8.0)

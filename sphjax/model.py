@@ -22,7 +22,7 @@ import jax.numpy as jnp
 import numpy as np
 
 CONTACT_LINE_TREATMENTS = ("none", "image", "smooth_image")
-WALL_STRESS_VARIANTS = ("0", "A", "B", "S")
+WALL_STRESS_VARIANTS = ("0", "A", "B", "C", "S")
 WALL_PRESSURE_RULES = ("traction", "adami")
 DTYPES = ("float32", "float64")
 
@@ -173,10 +173,12 @@ class Model:
                    takes the phase of its nearest fluid particle) or "smooth_image" (each wall
                    particle takes the kernel-weighted mean colour of its fluid neighbours,
                    `contact_line.smooth_image_colour`: continuous in the particle positions).
-    wall_stress    "0", "A", "B" or "S": which surface stress wall particles carry
-                   (METHOD.md §7.2; "S" = the fluid's surface stress mirrored in the wall,
-                   `walls.mirrored_wall_stress`, with the whole fluid–wall stress on the fluid
-                   side). "B" is the default: the evidence is in experiments/README.md.
+    wall_stress    "0", "A", "B", "C" or "S": which surface stress wall particles carry
+                   (METHOD.md §7.2 for 0/A/B; "C" = B with the wall's fluid–wall tension
+                   that of its image phase, `contact_line.stress_coefficients`; "S" = the
+                   fluid's surface stress mirrored in the wall, `walls.mirrored_wall_stress`,
+                   with the whole fluid–wall stress on the fluid side). "C" is the default:
+                   the evidence is in experiments/README.md.
     wall_pressure  "traction" (default): Adami's extrapolated wall pressure corrected so that the
                    normal traction −p + Π_nn is continuous across the wall when there is a
                    surface stress (`walls.traction_wall_pressure`); "adami": eq. 27 as published
@@ -196,7 +198,7 @@ class Model:
     gravity: bool = False
     surface_tension: bool = True
     contact_line: str = "none"
-    wall_stress: str = "B"
+    wall_stress: str = "C"
     wall_pressure: str = "traction"
     no_slip: bool = True
     dtype: str = "float64"

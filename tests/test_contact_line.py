@@ -1,9 +1,9 @@
-"""The contact-line condition on short, coarse sessile-drop runs (Δx = 1/15, a 2 × 1 channel).
+"""The contact-line condition on short, coarse sessile-drop runs in a 2 × 1 channel.
 
-Measured with the default wall-stress variant B and χ rule (experiments/README.md has the long
-runs): at t = 4 the drop's kinetic energy with the paper's image phase is ~240× below the
-original method's, with the smooth image colour (the default) ~30×; at t = 8 the smooth
-treatment gives 113.9° for Young's 120° and 60.7° for 60°.
+Measured with the default wall-stress variant C and χ rule (experiments/README.md has the long
+runs): at Δx = 1/15, t = 4 the drop's kinetic energy with the paper's image phase is ~240×
+below the original method's, with the smooth image colour (the default) ~30×; at Δx = 1/20,
+t = 8 the smooth treatment gives 114.0° for Young's 120° and 62.6° for 60°.
 """
 import numpy as np
 import pytest
@@ -51,11 +51,12 @@ def test_neutral_wall_keeps_ninety_degrees(ninety_degree_runs, method):
 
 @pytest.mark.parametrize("sigma_1w, sigma_2w", [(1.0, 0.5), (0.5, 1.0)])
 def test_wetting_and_non_wetting_angles(sigma_1w, sigma_2w):
-    """Young: 120° for (σ¹ʷ, σ²ʷ) = (1, 0.5), 60° for (0.5, 1); measured 113.9° and 60.7° (the
-    120° drop, relaxing from the rectangle's 90°, is still short of it on this coarse grid; at
-    Δx = 1/30 it reaches 120.4°). The tolerance, 7.5°, is half the distance to the angles of a
-    wall tension at half strength (104.5° / 75.5°), so it catches that and a swapped sign."""
-    scene = sphjax.scenes.sessile_drop(sigma_1w=sigma_1w, sigma_2w=sigma_2w, **COARSE)
+    """Young: 120° for (σ¹ʷ, σ²ʷ) = (1, 0.5), 60° for (0.5, 1); measured 114.0° and 62.6° at
+    Δx = 1/20 (the 120° drop, relaxing from the rectangle's 90°, stops short of it on a coarse
+    grid: 109° at Δx = 1/15, 115.6° at 1/30 in the long runs). The tolerance, 7.5°, is half the
+    distance to the angles of a wall tension at half strength (104.5° / 75.5°), so it catches
+    that and a swapped sign."""
+    scene = sphjax.scenes.sessile_drop(sigma_1w=sigma_1w, sigma_2w=sigma_2w, **dict(COARSE, dx=1 / 20))
     young = theory.young_angle(1.0, sigma_1w, sigma_2w)
     result = sphjax.simulate(scene, t_end=8.0, n_records=20)  # the 60° drop still spreads at t = 4
     angle = _late(result, "contact_angle").mean()

@@ -109,7 +109,7 @@ def test_sigma_without_an_equilibrium_angle_is_refused():
         wetting.sessile_drop(sigma_12=1.0, sigma_1w=0.0, sigma_2w=1.5)
 
 
-@pytest.mark.parametrize("name, value", [("wall_stress", "C"), ("wall_pressure", "mirror"), ("contact_line", "nearest")])
+@pytest.mark.parametrize("name, value", [("wall_stress", "D"), ("wall_pressure", "mirror"), ("contact_line", "nearest")])
 def test_unknown_wall_treatment_names_the_choice_and_the_allowed_ones(name, value):
     from sphjax.scenes import wetting
     with pytest.raises(ValueError, match=f"{name} must be one of .* got '{value}'"):

@@ -14,7 +14,7 @@ import pytest
 import sphjax
 from sphjax import drop_shape, theory
 from sphjax.neighbours import NeighbourSearch, pair_geometry
-from sphjax.physics import density, walls
+from sphjax.physics import density, forces, walls
 from sphjax.physics.contact_line import image_phase, smooth_image_colour
 from sphjax.physics.forces import particle_surface_stress
 from sphjax.scenes.wetting import hydrostatic_column, sessile_drop, spreading_drop, wall_rows
@@ -38,7 +38,7 @@ def test_sessile_drop_defaults():
     assert s.info["theory"]["R"] == pytest.approx(0.56419, abs=1e-5)
     assert s.info["wall_y"] == 0.0 and s.info["centre_x"] == pytest.approx(1.0)
     assert np.all(phase[wall] == 2) and np.all(np.asarray(s.state.velocity) == 0)
-    assert s.model.walls and s.model.contact_line == "smooth_image" and s.model.wall_stress == "B"
+    assert s.model.walls and s.model.contact_line == "smooth_image" and s.model.wall_stress == "C"
     assert s.model.wall_pressure == "traction"
     assert s.model.domain.periodic == (True, False)
     assert s.info["n_fluid"] == 60 * 30 and s.info["n_wall"] == 2 * 3 * 60  # the 2 × 1 box
@@ -349,3 +349,34 @@ def test_coarse_sessile_drop_runs_and_records_its_shape():
 def test_contact_angle_far_from_90(theta):
     scene, _ = _cap_scene(theta, 1 / 30, box_width=3.0, box_height=1.0)
     assert _measure(scene)["contact_angle"] == pytest.approx(theta, abs=2.0)
+
+
+@pytest.mark.parametrize("variant, neutral", [("C", True), ("S", True), ("B", False)])
+def test_a_common_shift_of_the_wall_tensions_is_neutral(variant, neutral):
+    """Young's law depends on σ²ʷ − σ¹ʷ only, so adding s to both wall tensions must act on the
+    fluid as an adhesion that does not care which fluid is at the wall: the change of every
+    fluid acceleration is the same for the drop on the wall as for the wall under ambient fluid
+    alone. Exact (to round-off) for C and S, whose walls feel the fluid as one phase; B's walls
+    sum σ^{wl} S(∇C^l) over the phases, and since |∇C¹| + |∇C²| > |∇C¹ + ∇C²| where the two
+    meet, its wall tension rises at the contact line (the 90° drop reads 83° at s = 0.5)."""
+    s = sessile_drop(dx=1 / 20, wall_stress=variant)
+    m, x = s.model, s.state.position
+    nbrs = NeighbourSearch(m).allocate(x)
+    velocity = jnp.zeros_like(x)
+    ambient = s.particles.replace(phase=jnp.where(s.particles.is_wall, s.particles.phase, 1))
+
+    def shift_response(particles):
+        def acc(shift):
+            params = s.params.replace(sigma_1w=shift, sigma_2w=shift)
+            return forces.acceleration(x, velocity, nbrs, particles, params, m)[0]
+        return acc(0.5) - acc(0.0)
+
+    fluid = ~np.asarray(s.particles.is_wall)
+    drop, alone = np.asarray(shift_response(s.particles))[fluid], np.asarray(shift_response(ambient))[fluid]
+    scale = np.max(np.abs(alone))
+    assert scale > 1.0  # the shift does act (a wall–fluid layer stress), just not on the contact line
+    difference = np.max(np.abs(drop - alone)) / scale
+    if neutral:
+        assert difference < 1e-10
+    else:
+        assert difference > 1e-2

@@ -92,9 +92,17 @@ def stress_coefficients(channel_gradients, particles: Particles, image, params: 
     Fluid particle of phase k:  Σ_l σ^{kl} S(∇C^{l}_ff) + σ^{kw} S(∇C^{w}),
     where ∇C_ff^l counts real phase-l fluid plus (image treatments) the image colour l of walls.
     Wall particle, variant "A": Σ_l σ^{wl} S(∇C^l_real); "B": A + Σ_{m,l} C̃_w^m σ^{ml} S(∇C^l_ff)
-    (for the one-hot image phase m: σ^{ml}); "0": no stress; "S": no stress of its own (the
-    mirrored fluid stress is added in `forces`) and twice the one-sided fluid–wall stress on
-    fluid particles. ``image`` is `image_colour`.
+    (for the one-hot image phase m: σ^{ml}); "C": the wall takes its image phase for the
+    fluid–wall interface too, (Σ_m C̃_w^m σ^{mw}) S(Σ_l ∇C^l_real) + Σ_{m,l} C̃_w^m σ^{ml} S(∇C^l_ff);
+    "0": no stress; "S": no stress of its own (the mirrored fluid stress is added in `forces`)
+    and twice the one-sided fluid–wall stress on fluid particles. ``image`` is `image_colour`;
+    without an image treatment (contact_line "none") B and C are A.
+
+    Why C: Young's law depends on σ²ʷ − σ¹ʷ only, so a common shift of both wall tensions must
+    not act on the contact line. A's wall sees each fluid phase as its own interface, and where
+    the two meet |∇C¹| + |∇C²| > |∇C¹ + ∇C²|: its tension rises at the contact line. C's wall
+    sees one fluid–wall interface whose tension is that of the image phase, so the shift is
+    neutral to round-off (tests/test_wetting.py; the static drops in experiments/README.md).
     Returns ``(gradients[N, T', d], coefficients[N, T'])``; the first P columns are the
     fluid–fluid part.
     """
@@ -117,7 +125,12 @@ def stress_coefficients(channel_gradients, particles: Particles, image, params: 
         # holds half of the smoothed surface delta (the two sides of a planar interface are
         # mirror images): σ^{kw} S(2 ∇C^{kw}) = 2 σ^{kw} S(∇C^{kw}).
         coeff_real, coeff_wall = jnp.zeros_like(coeff_real), 2.0 * coeff_wall
-    if model.wall_stress == "B":
+    if model.wall_stress in ("B", "C"):
         coeff_ff = coeff_ff + image @ params.sigma[:P, :P]  # image is zero on fluid rows
+    if model.wall_stress == "C" and model.contact_line != "none":
+        fluid_total = jnp.sum(real, axis=1, keepdims=True)
+        wall_fw = jnp.sum(image * row[:, :P], axis=1, keepdims=True)
+        return (jnp.concatenate([ff, fluid_total, wall_grad], 1),
+                jnp.concatenate([coeff_ff, wall_fw, coeff_wall], 1))
     return (jnp.concatenate([ff, real, wall_grad], 1),
             jnp.concatenate([coeff_ff, coeff_real, coeff_wall], 1))
