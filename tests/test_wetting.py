@@ -380,3 +380,16 @@ def test_a_common_shift_of_the_wall_tensions_is_neutral(variant, neutral):
         assert difference < 1e-10
     else:
         assert difference > 1e-2
+
+
+def test_variant_c_is_b_without_wall_tensions():
+    """C changes only the wall's fluid–wall stress, so at σ¹ʷ = σ²ʷ = 0 (the 90° drop of Fig. 3–5
+    and of the main job) it is variant B: the same accelerations to round-off."""
+    acc = {}
+    for variant in ("B", "C"):
+        s = sessile_drop(dx=1 / 20, wall_stress=variant)
+        x = s.state.position
+        nbrs = NeighbourSearch(s.model).allocate(x)
+        acc[variant] = np.asarray(forces.acceleration(x, jnp.zeros_like(x), nbrs, s.particles, s.params, s.model)[0])
+    assert np.max(np.abs(acc["B"])) > 1.0
+    np.testing.assert_allclose(acc["C"], acc["B"], rtol=0, atol=1e-12 * np.max(np.abs(acc["B"])))
