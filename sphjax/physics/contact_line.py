@@ -97,14 +97,14 @@ def stress_coefficients(channel_gradients, particles: Particles, image, params: 
     "0": no stress; "S": no stress of its own (the mirrored fluid stress is added in `forces`)
     and twice the one-sided fluid–wall stress on fluid particles. ``image`` is `image_colour`;
     without an image treatment (contact_line "none") B and C are A.
+    Returns ``(gradients[N, T', d], coefficients[N, T'])``; the first P columns are the
+    fluid–fluid part.
 
     Why C: Young's law depends on σ²ʷ − σ¹ʷ only, so a common shift of both wall tensions must
     not act on the contact line. A's wall sees each fluid phase as its own interface, and where
     the two meet |∇C¹| + |∇C²| > |∇C¹ + ∇C²|: its tension rises at the contact line. C's wall
     sees one fluid–wall interface whose tension is that of the image phase, so the shift is
     neutral to round-off (tests/test_wetting.py; the static drops in experiments/README.md).
-    Returns ``(gradients[N, T', d], coefficients[N, T'])``; the first P columns are the
-    fluid–fluid part.
     """
     P = model.n_phases
     real = channel_gradients[:, :P]
