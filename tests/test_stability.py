@@ -7,15 +7,17 @@ not); the kinetic-energy blow-up; NaN; wall penetration and leaving the domain i
 channel; χ = 0 on the periodic drop does not fail (negative pressure only).
 
 New here, from the map:
-* χ = 0 on the sessile drop with the image method and eq. 27's wall pressure
-  (wall_pressure="adami") fails with "wall_penetration": the ambient
+* χ = 0 on the sessile drop with the image method, eq. 27's wall pressure
+  (wall_pressure="adami") and wall stress B fails with "wall_penetration": the ambient
   particles beside the two contact lines are pulled onto the bottom wall and cross its surface
   (by ~0.003 dx; Δx = 1/10: step 216, t = 0.32; the map, Δx = 1/15: t = 0.18, and also for
   χ = 0.5 and 1 × the interface dip). The scene's χ rule (≈ 3 × the dip here) runs, and so does
   the original method (contact_line="none") at χ = 0. With a tolerance of dx/4 the χ = 0 run
   goes on (the particle grazes the surface, it does not plunge) — with negative pressure. With
   the traction wall pressure (the default) the χ = 0 run does not fail (to t = 4 at least): the
-  copied interface-layer dip of eq. 27 was what put the contact line in tension.
+  copied interface-layer dip of eq. 27 was what put the contact line in tension. Nor does it
+  (to t = 0.4) with eq. 27 and wall stress C, the default: B's wall tension, raised where the
+  two phases meet above the wall, added to that tension.
 * The sessile drop's top wall is checked too (``info["lid_y"]``).
 No density-ratio or viscosity-ratio failure was found (heavy drops up to 1000 and η ratios up to
 100 run; the heavy drops are inaccurate in a short run, not unstable), so none is tested.
@@ -50,7 +52,7 @@ def _fluid_finite(state):
 
 
 def test_chi_zero_image_method_pulls_ambient_particles_into_the_wall():
-    scene = _sessile(chi=0.0, wall_pressure="adami")
+    scene = _sessile(chi=0.0, wall_pressure="adami", wall_stress="B")
     assert float(scene.params.chi) == 0.0
     with pytest.raises(sphjax.SimulationError) as exc:
         sphjax.simulate(scene, T_END, n_records=N_RECORDS)
@@ -77,15 +79,17 @@ def test_chi_zero_image_method_pulls_ambient_particles_into_the_wall():
 
 def test_chi_zero_is_a_graze_not_a_plunge():
     # with a tolerance of dx/4 beyond the wall surface the same run goes on past the failure time
-    scene = _sessile(chi=0.0, wall_pressure="adami")
+    scene = _sessile(chi=0.0, wall_pressure="adami", wall_stress="B")
     result = sphjax.simulate(scene, T_END, n_records=N_RECORDS, limits=failures.Limits(wall_margin=0.25))
     fluid = ~np.asarray(scene.particles.is_wall)
     assert np.asarray(result.state.position)[fluid, 1].min() > -0.25 * DX
     assert result.history["min_pressure"].min() < 0
 
 
-@pytest.mark.parametrize("kw", [dict(), dict(chi=0.0, contact_line="none"), dict(chi=0.0)],
-                         ids=["chi_rule", "chi0_original_method", "chi0_traction_wall_pressure"])
+@pytest.mark.parametrize("kw", [dict(), dict(chi=0.0, contact_line="none"), dict(chi=0.0),
+                                dict(chi=0.0, wall_pressure="adami")],
+                         ids=["chi_rule", "chi0_original_method", "chi0_traction_wall_pressure",
+                              "chi0_adami_wall_stress_C"])
 def test_no_wall_penetration_with_the_chi_rule_or_the_original_method(kw):
     scene = _sessile(**kw)
     result = sphjax.simulate(scene, T_END, n_records=N_RECORDS)
