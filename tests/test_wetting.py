@@ -351,6 +351,13 @@ def test_contact_angle_far_from_90(theta):
     assert _measure(scene)["contact_angle"] == pytest.approx(theta, abs=2.0)
 
 
+def _accelerations_at_rest(scene, particles, params):
+    """Accelerations (numpy, zero on walls) at the scene's initial positions, at rest."""
+    x = scene.state.position
+    nbrs = NeighbourSearch(scene.model).allocate(x)
+    return np.asarray(forces.acceleration(x, jnp.zeros_like(x), nbrs, particles, params, scene.model)[0])
+
+
 @pytest.mark.parametrize("variant, neutral", [("C", True), ("S", True), ("B", False)])
 def test_a_common_shift_of_the_wall_tensions_is_neutral(variant, neutral):
     """Young's law depends on σ²ʷ − σ¹ʷ only, so adding s to both wall tensions must act on the
@@ -360,19 +367,15 @@ def test_a_common_shift_of_the_wall_tensions_is_neutral(variant, neutral):
     sum σ^{wl} S(∇C^l) over the phases, and since |∇C¹| + |∇C²| > |∇C¹ + ∇C²| where the two
     meet, its wall tension rises at the contact line (the 90° drop reads 83° at s = 0.5)."""
     s = sessile_drop(dx=1 / 20, wall_stress=variant)
-    m, x = s.model, s.state.position
-    nbrs = NeighbourSearch(m).allocate(x)
-    velocity = jnp.zeros_like(x)
     ambient = s.particles.replace(phase=jnp.where(s.particles.is_wall, s.particles.phase, 1))
 
     def shift_response(particles):
         def acc(shift):
-            params = s.params.replace(sigma_1w=shift, sigma_2w=shift)
-            return forces.acceleration(x, velocity, nbrs, particles, params, m)[0]
+            return _accelerations_at_rest(s, particles, s.params.replace(sigma_1w=shift, sigma_2w=shift))
         return acc(0.5) - acc(0.0)
 
     fluid = ~np.asarray(s.particles.is_wall)
-    drop, alone = np.asarray(shift_response(s.particles))[fluid], np.asarray(shift_response(ambient))[fluid]
+    drop, alone = shift_response(s.particles)[fluid], shift_response(ambient)[fluid]
     scale = np.max(np.abs(alone))
     assert scale > 1.0  # the shift does act (a wall–fluid layer stress), just not on the contact line
     difference = np.max(np.abs(drop - alone)) / scale
@@ -388,8 +391,6 @@ def test_variant_c_is_b_without_wall_tensions():
     acc = {}
     for variant in ("B", "C"):
         s = sessile_drop(dx=1 / 20, wall_stress=variant)
-        x = s.state.position
-        nbrs = NeighbourSearch(s.model).allocate(x)
-        acc[variant] = np.asarray(forces.acceleration(x, jnp.zeros_like(x), nbrs, s.particles, s.params, s.model)[0])
+        acc[variant] = _accelerations_at_rest(s, s.particles, s.params)
     assert np.max(np.abs(acc["B"])) > 1.0
     np.testing.assert_allclose(acc["C"], acc["B"], rtol=0, atol=1e-12 * np.max(np.abs(acc["B"])))

@@ -125,12 +125,11 @@ def stress_coefficients(channel_gradients, particles: Particles, image, params: 
         # holds half of the smoothed surface delta (the two sides of a planar interface are
         # mirror images): σ^{kw} S(2 ∇C^{kw}) = 2 σ^{kw} S(∇C^{kw}).
         coeff_real, coeff_wall = jnp.zeros_like(coeff_real), 2.0 * coeff_wall
+    fluid_wall = real  # the wall's fluid–wall gradients: one per fluid phase (A, B)
     if model.wall_stress in ("B", "C"):
         coeff_ff = coeff_ff + image @ params.sigma[:P, :P]  # image is zero on fluid rows
     if model.wall_stress == "C" and model.contact_line != "none":
-        fluid_total = jnp.sum(real, axis=1, keepdims=True)
-        wall_fw = jnp.sum(image * row[:, :P], axis=1, keepdims=True)
-        return (jnp.concatenate([ff, fluid_total, wall_grad], 1),
-                jnp.concatenate([coeff_ff, wall_fw, coeff_wall], 1))
-    return (jnp.concatenate([ff, real, wall_grad], 1),
+        fluid_wall = jnp.sum(real, axis=1, keepdims=True)  # one interface with all the fluid
+        coeff_real = jnp.sum(image * row[:, :P], axis=1, keepdims=True)  # of the image phase's σ
+    return (jnp.concatenate([ff, fluid_wall, wall_grad], 1),
             jnp.concatenate([coeff_ff, coeff_real, coeff_wall], 1))
