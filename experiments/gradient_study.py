@@ -409,7 +409,7 @@ def main():
     ap.add_argument("--inv-dx", type=int, default=15)
     ap.add_argument("--s1w", type=float, default=0.5)
     ap.add_argument("--s2w", type=float, default=0.5)
-    ap.add_argument("--variant", default="C")
+    ap.add_argument("--variant", default="S")
     ap.add_argument("--t-end", type=float, default=10.0)
     ap.add_argument("--t-eq", type=float, default=6.0)
     ap.add_argument("--window", type=float, default=4.0)

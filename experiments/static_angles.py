@@ -6,6 +6,8 @@ quarter of the run. Writes experiments/results/static_angles.json (appending/ove
 
     python experiments/static_angles.py --dx 20 30 40 --variants B --angles 60 120 --contact-lines smooth_image image
     python experiments/static_angles.py --dx 20 --variants B --angles 60 120 --wall-pressures traction adami
+    python experiments/static_angles.py --dx 20 30 --variants S C --angles 120 60 --t-end 30   # equilibria
+    python experiments/static_angles.py --plot      # results/static_angles_long.png from the JSON
 """
 from __future__ import annotations
 
@@ -28,7 +30,8 @@ CHI_FACTOR = 4.0  # the scenes' default background-pressure rule (cases made wit
 def _key(case: dict) -> tuple:
     """What identifies a case in the JSON (cases from before a field existed get its old value)."""
     return (case["angle_young"], case["variant"], case["start"], round(1 / case["dx"]), case["contact_line"],
-            case.get("no_slip", True), case.get("chi_factor", 2.0), case.get("wall_pressure", "adami"))
+            case.get("no_slip", True), case.get("chi_factor", 2.0), case.get("wall_pressure", "adami"),
+            round(case["t_end"]))  # t = 10 and t = 30 runs of the same case are both kept
 
 
 def run_case(angle: int, variant: str, start: str, dx: float, t_end: float, contact_line: str = "smooth_image",
@@ -61,10 +64,49 @@ def run_case(angle: int, variant: str, start: str, dx: float, t_end: float, cont
     }
 
 
+def plot_long_runs(data: dict, t_min: float = 25.0):
+    """results/static_angles_long.png: the angle against time of every run to t >= ``t_min``
+    (both starts of each case, one panel per Young angle), and the equilibrium error (mean of
+    the two starts over the last quarter) against the run's wall time."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cases = [c for c in data["cases"] if c["t_end"] >= t_min and c["contact_line"] == "smooth_image"
+             and c.get("wall_pressure") == "traction"]
+    angles = sorted({c["angle_young"] for c in cases})
+    fig, axes = plt.subplots(1, len(angles) + 1, figsize=(4.2 * (len(angles) + 1), 3.6))
+    colours = {"S": "tab:blue", "C": "tab:red", "B": "tab:orange"}
+    pairs = {}
+    for c in cases:
+        ax = axes[angles.index(c["angle_young"])]
+        inv = round(1 / c["dx"])
+        ax.plot(c["history"]["t"][1:], c["history"]["angle"][1:], color=colours.get(c["variant"], "k"),
+                ls="-" if inv >= 30 else ":", lw=1.2, label=f"{c['variant']} 1/{inv} {c['start']}")
+        pairs.setdefault((c["angle_young"], c["variant"], inv), []).append(c)
+    for ax, young in zip(axes, angles):
+        ax.axhline(young, color="k", lw=0.8)
+        ax.set(xlabel="t", ylabel="contact angle (deg)", title=f"Young {young}°",
+               ylim=(young - 15, young + 15))
+        ax.legend(fontsize=6)
+    ax = axes[-1]
+    for (young, variant, inv), both in sorted(pairs.items()):
+        if len(both) == 2:
+            error = np.mean([c["angle"] for c in both]) - young
+            cost = np.mean([c["wall_time_s"] for c in both])
+            ax.scatter(cost, error, color=colours.get(variant, "k"), marker="o" if young > 90 else "s")
+            ax.annotate(f"{variant} {young}° 1/{inv}", (cost, error), fontsize=7)
+    ax.axhspan(-2, 2, color="0.9")
+    ax.set(xscale="log", xlabel="wall time of one run to t = 30 (s, one core)",
+           ylabel="equilibrium angle − Young (deg)", title="error against cost")
+    fig.tight_layout()
+    fig.savefig(OUT.with_name("static_angles_long.png"), dpi=120)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--dx", type=int, nargs="+", default=[20], help="1/dx values")
-    ap.add_argument("--variants", nargs="+", default=["C", "B"])
+    ap.add_argument("--variants", nargs="+", default=["S", "C"])
     ap.add_argument("--angles", type=int, nargs="+", default=[60, 90, 120])
     ap.add_argument("--starts", nargs="+", default=["rectangle", "other"])
     ap.add_argument("--t-end", type=float, default=8.0)
@@ -72,8 +114,11 @@ def main():
     ap.add_argument("--free-slip", action="store_true", help="free-slip walls (default no-slip)")
     ap.add_argument("--wall-pressures", nargs="+", default=["traction"], choices=["traction", "adami"],
                     help="wall-pressure rule (cases from before the traction rule are 'adami')")
+    ap.add_argument("--plot", action="store_true", help="only draw results/static_angles_long.png from the JSON")
     args = ap.parse_args()
     data = json.loads(OUT.read_text()) if OUT.exists() else {"cases": []}
+    if args.plot:
+        return plot_long_runs(data)
     data["machine"] = f"{platform.processor() or platform.machine()}, {platform.system()}"
     for inv, contact_line, rule in ((i, c, r) for i in args.dx for c in args.contact_lines for r in args.wall_pressures):
         for variant in args.variants:

@@ -177,8 +177,11 @@ class Model:
                    (METHOD.md §7.2 for 0/A/B; "C" = B with the wall's fluid–wall tension
                    that of its image phase, `contact_line.stress_coefficients`; "S" = the
                    fluid's surface stress mirrored in the wall, `walls.mirrored_wall_stress`,
-                   with the whole fluid–wall stress on the fluid side). "C" is the default:
-                   the evidence is in experiments/README.md.
+                   with the whole fluid–wall stress on the fluid side). "S" is the default:
+                   its equilibrium angles match Young's law (within 2° at Δx = 1/20 in long
+                   runs; C, the paper's continuation of the stress into the wall, keeps the
+                   quietest contact line at 90° but is 8° short at 120°). The evidence is in
+                   experiments/README.md.
     wall_pressure  "traction" (default): Adami's extrapolated wall pressure corrected so that the
                    normal traction −p + Π_nn is continuous across the wall when there is a
                    surface stress (`walls.traction_wall_pressure`); "adami": eq. 27 as published
@@ -198,7 +201,7 @@ class Model:
     gravity: bool = False
     surface_tension: bool = True
     contact_line: str = "none"
-    wall_stress: str = "C"
+    wall_stress: str = "S"
     wall_pressure: str = "traction"
     no_slip: bool = True
     dtype: str = "float64"

@@ -1,9 +1,10 @@
 """The contact-line condition on short, coarse sessile-drop runs in a 2 × 1 channel.
 
-Measured with the default wall-stress variant C and χ rule (experiments/README.md has the long
-runs): at Δx = 1/15, t = 4 the drop's kinetic energy with the paper's image phase is ~240×
-below the original method's, with the smooth image colour (the default) ~30×; at Δx = 1/20,
-t = 8 the smooth treatment gives 114.0° for Young's 120° and 62.6° for 60°.
+Fig. 5's quiet contact line belongs to the paper's continuation of the fluid–fluid stress into
+the wall (wall stress C; B and C are the same method at σ¹ʷ = σ²ʷ = 0): at Δx = 1/15, t = 4 the
+drop's kinetic energy with the paper's image phase is ~240× below the original method's, with
+the smooth image colour ~30×. The angles are those of the default wall stress S: 117.7° for
+Young's 120° and 62.7° for 60° at Δx = 1/15, t = 8 (experiments/README.md has the long runs).
 """
 import numpy as np
 import pytest
@@ -24,7 +25,7 @@ def _late(result, key):
 def ninety_degree_runs():
     runs = {}
     for method in ("none", "image", "smooth_image"):
-        scene = sphjax.scenes.sessile_drop(contact_line=method, **COARSE)
+        scene = sphjax.scenes.sessile_drop(contact_line=method, wall_stress="C", **COARSE)
         runs[method] = sphjax.simulate(scene, t_end=4.0, n_records=20)
     return runs
 
@@ -51,12 +52,11 @@ def test_neutral_wall_keeps_ninety_degrees(ninety_degree_runs, method):
 
 @pytest.mark.parametrize("sigma_1w, sigma_2w", [(1.0, 0.5), (0.5, 1.0)])
 def test_wetting_and_non_wetting_angles(sigma_1w, sigma_2w):
-    """Young: 120° for (σ¹ʷ, σ²ʷ) = (1, 0.5), 60° for (0.5, 1); measured 114.0° and 62.6° at
-    Δx = 1/20 (the 120° drop, relaxing from the rectangle's 90°, stops short of it on a coarse
-    grid: 109° at Δx = 1/15, 115.6° at 1/30 in the long runs). The tolerance, 7.5°, is half the
-    distance to the angles of a wall tension at half strength (104.5° / 75.5°), so it catches
-    that and a swapped sign."""
-    scene = sphjax.scenes.sessile_drop(sigma_1w=sigma_1w, sigma_2w=sigma_2w, **dict(COARSE, dx=1 / 20))
+    """Young: 120° for (σ¹ʷ, σ²ʷ) = (1, 0.5), 60° for (0.5, 1); measured 117.7° and 62.7° at
+    Δx = 1/15, t = 8 with the default wall stress S (the long runs at Δx = 1/20 settle at 121.7°
+    and 59.6°). The tolerance, 7.5°, is half the distance to the angles of a wall tension at
+    half strength (104.5° / 75.5°), so it catches that and a swapped sign."""
+    scene = sphjax.scenes.sessile_drop(sigma_1w=sigma_1w, sigma_2w=sigma_2w, **COARSE)
     young = theory.young_angle(1.0, sigma_1w, sigma_2w)
     result = sphjax.simulate(scene, t_end=8.0, n_records=20)  # the 60° drop still spreads at t = 4
     angle = _late(result, "contact_angle").mean()

@@ -16,8 +16,8 @@ New here, from the map:
   goes on (the particle grazes the surface, it does not plunge) — with negative pressure. With
   the traction wall pressure (the default) the χ = 0 run does not fail (to t = 4 at least): the
   copied interface-layer dip of eq. 27 was what put the contact line in tension. Nor does it
-  (to t = 0.4) with eq. 27 and wall stress C, the default: B's wall tension, raised where the
-  two phases meet above the wall, added to that tension.
+  (to t = 0.4) with eq. 27 and wall stress C or S (the default): B's wall tension, raised where
+  the two phases meet above the wall, added to that tension.
 * The sessile drop's top wall is checked too (``info["lid_y"]``).
 No density-ratio or viscosity-ratio failure was found (heavy drops up to 1000 and η ratios up to
 100 run; the heavy drops are inaccurate in a short run, not unstable), so none is tested.
@@ -87,10 +87,11 @@ def test_chi_zero_is_a_graze_not_a_plunge():
 
 
 @pytest.mark.parametrize("kw", [dict(), dict(chi=0.0, contact_line="none"), dict(chi=0.0),
-                                dict(chi=0.0, wall_pressure="adami")],
+                                dict(chi=0.0, wall_pressure="adami"),
+                                dict(chi=0.0, wall_pressure="adami", wall_stress="C")],
                          ids=["chi_rule", "chi0_original_method", "chi0_traction_wall_pressure",
-                              "chi0_adami_wall_stress_C"])
-def test_no_wall_penetration_with_the_chi_rule_or_the_original_method(kw):
+                              "chi0_adami_wall_stress_S", "chi0_adami_wall_stress_C"])
+def test_the_fluid_stays_above_the_wall(kw):
     scene = _sessile(**kw)
     result = sphjax.simulate(scene, T_END, n_records=N_RECORDS)
     assert float(result.state.time) >= T_END - 1e-9

@@ -38,7 +38,7 @@ def test_sessile_drop_defaults():
     assert s.info["theory"]["R"] == pytest.approx(0.56419, abs=1e-5)
     assert s.info["wall_y"] == 0.0 and s.info["centre_x"] == pytest.approx(1.0)
     assert np.all(phase[wall] == 2) and np.all(np.asarray(s.state.velocity) == 0)
-    assert s.model.walls and s.model.contact_line == "smooth_image" and s.model.wall_stress == "C"
+    assert s.model.walls and s.model.contact_line == "smooth_image" and s.model.wall_stress == "S"
     assert s.model.wall_pressure == "traction"
     assert s.model.domain.periodic == (True, False)
     assert s.info["n_fluid"] == 60 * 30 and s.info["n_wall"] == 2 * 3 * 60  # the 2 × 1 box
@@ -192,14 +192,16 @@ def test_smooth_image_colour_is_a_continuous_mean_of_the_fluid_above():
 # ----------------------------------------------------------------------------- wall pressure
 
 
-def test_traction_wall_pressure_gives_each_half_of_a_fluid_wall_layer_half_the_tension():
+@pytest.mark.parametrize("variant, fluid_rows", [("C", 0.5004), ("S", 1.0008)])
+def test_traction_wall_pressure_gives_each_half_of_a_fluid_wall_layer_half_the_tension(variant, fluid_rows):
     """Phase-1 fluid on a flat wall (σ¹ʷ = 1) with the fluid pressure in normal balance,
     p_f = p0 + Π_f,yy (T_yy = −p0 throughout the fluid). The tangential tension of the layer,
-    ∫ (T_xx + p0) dy with T = −p I + Π, is σ¹ʷ split equally: the fluid rows carry the planar
-    check's 0.5004. With `traction_wall_pressure` the wall rows carry 0.5 too and the normal
-    traction is continuous into the wall; with Adami's extrapolated pressure the wall rows carry
-    0.71: the layer pulls with 1.21 σ¹ʷ, the bias measured on the static drops."""
-    s = sessile_drop(dx=1 / 20, sigma_1w=1.0, sigma_2w=0.5)
+    ∫ (T_xx + p0) dy with T = −p I + Π, is σ¹ʷ split equally with wall stress C: the fluid rows
+    carry the planar check's 0.5004. With `traction_wall_pressure` the wall rows carry 0.5 too
+    and the normal traction is continuous into the wall; with Adami's extrapolated pressure the
+    wall rows carry 0.71: the layer pulls with 1.21 σ¹ʷ, the bias measured on the static drops.
+    Wall stress S puts the whole layer tension on the fluid rows (2 × 0.5004)."""
+    s = sessile_drop(dx=1 / 20, sigma_1w=1.0, sigma_2w=0.5, wall_stress=variant)
     m = s.model
     parts = s.particles.replace(phase=jnp.where(s.particles.is_wall, 2, 0))
     x = s.state.position
@@ -218,7 +220,9 @@ def test_traction_wall_pressure_gives_each_half_of_a_fluid_wall_layer_half_the_t
     def tension(p, rows):
         return float(jnp.sum((p0 - p + stress[:, 0, 0])[rows])) * m.dx**2 / m.domain.length[0]
 
-    assert tension(p_fluid, lower_fluid) == pytest.approx(0.5004, abs=1e-4)
+    assert tension(p_fluid, lower_fluid) == pytest.approx(fluid_rows, abs=1e-4)
+    if variant == "S":
+        return  # S's wall rows carry the fluid's stress mirrored, not a half layer of their own
     assert tension(traction, floor) == pytest.approx(0.5, abs=1e-3)
     assert np.allclose(np.asarray(p0 - traction + stress[:, 1, 1])[floor], 0.0, atol=1e-12)
     assert tension(adami, floor) == pytest.approx(0.706, abs=0.01)

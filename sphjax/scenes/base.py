@@ -72,7 +72,7 @@ def assemble(*, name: str, kwargs: dict, position, phase, is_wall, domain: Domai
              height: float = 0.0, u_max: float | None = None, delta: float = 0.01,
              chi_factor: float = 4.0, chi: float | None = None, sound_speed: float | None = None,
              dt: float | None = None, dt_factor: float = 1.0, dtype: str = "float64",
-             contact_line: str = "none", wall_stress: str = "C", wall_pressure: str = "traction",
+             contact_line: str = "none", wall_stress: str = "S", wall_pressure: str = "traction",
              no_slip: bool = True,
              info: dict | None = None, allow_unstable_dt: bool | None = None) -> Scene:
     """Build a `Scene` from particles and physical data, choosing c, p0, χ and Δt by the

@@ -32,7 +32,7 @@ START_SHAPES = ("rectangle", "tall", "flat")
 # Keywords shared by the two drop builders (values are the sessile-drop defaults).
 _DROP_COMMON = dict(sigma_12=1.0, sigma_1w=0.0, sigma_2w=0.0, dx=1 / 30, h_factor=1.0,
                     rho_drop=1.0, rho_ambient=1.0, eta_drop=0.1, eta_ambient=0.1,
-                    contact_line="smooth_image", wall_stress="C", wall_pressure="traction", no_slip=True,
+                    contact_line="smooth_image", wall_stress="S", wall_pressure="traction", no_slip=True,
                     dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0, sound_speed=None, delta=0.01)
 
 
@@ -174,7 +174,7 @@ def sessile_drop(**kwargs):
                               fluid neighbours (continuous: least pinning, usable gradients);
                               "image" is the paper's (the phase of the nearest fluid particle),
                               "none" the original Hu & Adams method (experiments/README.md);
-      wall_stress="C"         which surface stress wall particles carry: "0", "A", "B"
+      wall_stress="S"         which surface stress wall particles carry: "0", "A", "B"
                               (METHOD.md §7.2), "C" or "S" (`Model.wall_stress`);
       wall_pressure="traction"  or "adami" (`Model.wall_pressure`: whether the wall pressure
                               makes the normal traction continuous, with the surface stress);
@@ -243,7 +243,7 @@ def spreading_drop(**kwargs):
       box_width=8.0, box_height=2.0   the channel (periodic in x, walls at y = 0 and y = box_height);
       rho_drop=1.0, rho_ambient=0.1   (rho_drop > rho_ambient is required when eotvos > 0);
       sigma_12=1.0, sigma_1w=1.0, sigma_2w=1.0   (θ = 90°, as in the paper);
-      dx=1/30, h_factor=1.0, eta_drop=0.1, eta_ambient=0.1, contact_line="smooth_image", wall_stress="C",
+      dx=1/30, h_factor=1.0, eta_drop=0.1, eta_ambient=0.1, contact_line="smooth_image", wall_stress="S",
       wall_pressure="traction", no_slip=True, dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0,
       sound_speed=None, delta=0.01 — as in `sessile_drop`.
 
