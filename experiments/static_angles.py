@@ -96,7 +96,7 @@ def plot_long_runs(data: dict, t_min: float = 25.0):
             cost = np.mean([c["wall_time_s"] for c in both])
             ax.scatter(cost, error, color=colours.get(variant, "k"), marker="o" if young > 90 else "s")
             ax.annotate(f"{variant} {young}° 1/{inv}", (cost, error), fontsize=7)
-    ax.axhspan(-2, 2, color="0.9")
+    ax.axhspan(-2, 2, color="0.9", zorder=0)  # the 2° goal
     ax.set(xscale="log", xlabel="wall time of one run to t = 30 (s, one core)",
            ylabel="equilibrium angle − Young (deg)", title="error against cost")
     fig.tight_layout()
