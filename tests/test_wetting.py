@@ -221,11 +221,10 @@ def test_traction_wall_pressure_gives_each_half_of_a_fluid_wall_layer_half_the_t
         return float(jnp.sum((p0 - p + stress[:, 0, 0])[rows])) * m.dx**2 / m.domain.length[0]
 
     assert tension(p_fluid, lower_fluid) == pytest.approx(fluid_rows, abs=1e-4)
-    if variant == "S":
-        return  # S's wall rows carry the fluid's stress mirrored, not a half layer of their own
-    assert tension(traction, floor) == pytest.approx(0.5, abs=1e-3)
-    assert np.allclose(np.asarray(p0 - traction + stress[:, 1, 1])[floor], 0.0, atol=1e-12)
-    assert tension(adami, floor) == pytest.approx(0.706, abs=0.01)
+    if variant == "C":  # S's wall rows carry the fluid's stress mirrored, not a half layer of their own
+        assert tension(traction, floor) == pytest.approx(0.5, abs=1e-3)
+        assert np.allclose(np.asarray(p0 - traction + stress[:, 1, 1])[floor], 0.0, atol=1e-12)
+        assert tension(adami, floor) == pytest.approx(0.706, abs=0.01)
 
 
 # ----------------------------------------------------------------------------- synthetic caps
