@@ -225,7 +225,8 @@ def main():
     ap.add_argument("figure", choices=["fig345", "fig6", "fig7"])
     ap.add_argument("--dx", type=int, default=20, help="1/dx")
     ap.add_argument("--t-end", type=float, default=None)
-    ap.add_argument("--variant", default="S", help="wall-stress variant (the committed Fig. 3–5 and 7 used C)")
+    ap.add_argument("--variant", default="S", help="wall-stress variant (the committed Fig. 3–5 used B, "
+                    "the same method as C at σʷ = 0; Fig. 7: C and S)")
     ap.add_argument("--contact-line", default="smooth_image", choices=["smooth_image", "image", "none"],
                     help="fig6/fig7: contact-line treatment")
     ap.add_argument("--eo", type=float, nargs="+", default=[0.001, 0.1, 1.0, 5.0, 20.0])

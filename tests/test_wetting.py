@@ -192,39 +192,58 @@ def test_smooth_image_colour_is_a_continuous_mean_of_the_fluid_above():
 # ----------------------------------------------------------------------------- wall pressure
 
 
-@pytest.mark.parametrize("variant, fluid_rows", [("C", 0.5004), ("S", 1.0008)])
-def test_traction_wall_pressure_gives_each_half_of_a_fluid_wall_layer_half_the_tension(variant, fluid_rows):
+P0 = 1.0  # the flat layer's far-field pressure
+
+
+def _flat_fluid_wall_layer(wall_stress):
     """Phase-1 fluid on a flat wall (σ¹ʷ = 1) with the fluid pressure in normal balance,
-    p_f = p0 + Π_f,yy (T_yy = −p0 throughout the fluid). The tangential tension of the layer,
-    ∫ (T_xx + p0) dy with T = −p I + Π, is σ¹ʷ split equally with wall stress C: the fluid rows
-    carry the planar check's 0.5004. With `traction_wall_pressure` the wall rows carry 0.5 too
-    and the normal traction is continuous into the wall; with Adami's extrapolated pressure the
-    wall rows carry 0.71: the layer pulls with 1.21 σ¹ʷ, the bias measured on the static drops.
-    Wall stress S puts the whole layer tension on the fluid rows (2 × 0.5004)."""
-    s = sessile_drop(dx=1 / 20, sigma_1w=1.0, sigma_2w=0.5, wall_stress=variant)
+    p_f = P0 + Π_f,yy (T_yy = −P0 throughout the fluid). Returns the pieces the layer tests
+    need and ``tension(p, rows)``, the tangential tension ∫ (T_xx + P0) dy of those rows with
+    T = −p I + Π."""
+    s = sessile_drop(dx=1 / 20, sigma_1w=1.0, sigma_2w=0.5, wall_stress=wall_stress)
     m = s.model
     parts = s.particles.replace(phase=jnp.where(s.particles.is_wall, 2, 0))
     x = s.state.position
     pairs = pair_geometry(x, NeighbourSearch(m).allocate(x), m)
     number = density.number_density(pairs, m, None)
     stress = particle_surface_stress(pairs, density.particle_volume(number, parts, m, None), parts, s.params, m)
-    p0 = 1.0
-    p_fluid = p0 + stress[:, 1, 1]
-    adami = walls.wall_pressure(pairs, p_fluid, density.density_summation(number, parts), parts, s.params, False)
-    traction = walls.traction_wall_pressure(pairs, adami, stress, parts)
+    p_fluid = P0 + stress[:, 1, 1]
     xn = np.asarray(x)
     wall = np.asarray(parts.is_wall)
     in_reach = np.asarray(pairs.sum(pairs.w * ~pairs.gather(parts.is_wall)) > 0)
     floor, lower_fluid = wall & in_reach & (xn[:, 1] < 0), ~wall & (xn[:, 1] < 0.5)
 
     def tension(p, rows):
-        return float(jnp.sum((p0 - p + stress[:, 0, 0])[rows])) * m.dx**2 / m.domain.length[0]
+        return float(jnp.sum((P0 - p + stress[:, 0, 0])[rows])) * m.dx**2 / m.domain.length[0]
 
-    assert tension(p_fluid, lower_fluid) == pytest.approx(fluid_rows, abs=1e-4)
-    if variant == "C":  # S's wall rows carry the fluid's stress mirrored, not a half layer of their own
-        assert tension(traction, floor) == pytest.approx(0.5, abs=1e-3)
-        assert np.allclose(np.asarray(p0 - traction + stress[:, 1, 1])[floor], 0.0, atol=1e-12)
-        assert tension(adami, floor) == pytest.approx(0.706, abs=0.01)
+    return dict(scene=s, parts=parts, pairs=pairs, number=number, stress=stress, p_fluid=p_fluid,
+                floor=floor, lower_fluid=lower_fluid, tension=tension)
+
+
+def test_traction_wall_pressure_gives_each_half_of_a_fluid_wall_layer_half_the_tension():
+    """The flat layer with wall stress C: its tangential tension is σ¹ʷ split equally, the fluid
+    rows carry the planar check's 0.5004. With `traction_wall_pressure` the wall rows carry 0.5
+    too and the normal traction is continuous into the wall; with Adami's extrapolated pressure
+    the wall rows carry 0.71: the layer pulls with 1.21 σ¹ʷ, the bias measured on the static
+    drops."""
+    layer = _flat_fluid_wall_layer("C")
+    s, parts, pairs, stress, floor = layer["scene"], layer["parts"], layer["pairs"], layer["stress"], layer["floor"]
+    tension = layer["tension"]
+    adami = walls.wall_pressure(pairs, layer["p_fluid"], density.density_summation(layer["number"], parts), parts,
+                                s.params, False)
+    traction = walls.traction_wall_pressure(pairs, adami, stress, parts)
+    assert tension(layer["p_fluid"], layer["lower_fluid"]) == pytest.approx(0.5004, abs=1e-4)
+    assert tension(traction, floor) == pytest.approx(0.5, abs=1e-3)
+    assert np.allclose(np.asarray(P0 - traction + stress[:, 1, 1])[floor], 0.0, atol=1e-12)
+    assert tension(adami, floor) == pytest.approx(0.706, abs=0.01)
+
+
+def test_variant_s_puts_the_whole_fluid_wall_tension_on_the_fluid_rows():
+    """Wall stress S: the wall is rigid, so the fluid rows of the flat layer carry all of σ¹ʷ,
+    twice C's one-sided 0.5004 (the wall rows carry the fluid's stress mirrored, not a half layer
+    of their own)."""
+    layer = _flat_fluid_wall_layer("S")
+    assert layer["tension"](layer["p_fluid"], layer["lower_fluid"]) == pytest.approx(1.0008, abs=1e-4)
 
 
 # ----------------------------------------------------------------------------- synthetic caps
