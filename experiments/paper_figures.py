@@ -3,6 +3,7 @@
     python experiments/paper_figures.py fig345 [--dx 20] [--t-end 10]   # 90°: original vs image treatments, KE
     python experiments/paper_figures.py fig6   [--dx 20] [--t-end 8]    # wetting 60° / non-wetting 120°
     python experiments/paper_figures.py fig7   [--dx 10] [--eo 0.001 0.1 1 5 20]   # e/e0 against Eo
+    python experiments/paper_figures.py fig7 --merge _dx20_S1 _dx20_S10 --tag _dx20_S   # join per-Eo runs
 
 Each writes PNGs and a JSON of the numbers into experiments/results/ (paper_fig*.png/json).
 Options choose the resolution (1/dx), the wall-stress variant and, for fig6/fig7, the
@@ -198,6 +199,31 @@ def fig7(args):
     plot_fig7(out)
 
 
+def merge_fig7(tags, into):
+    """Join the cases of the fig7 JSON files written with the ``tags`` (one process per Eo, run
+    side by side) into one file written with the tag ``into``, and draw it. A case of a later tag
+    replaces a case of the same Eo from an earlier one (e.g. a longer run); the files must share
+    dx, wall-stress variant and contact-line treatment."""
+    global TAG
+    merged = None
+    for tag in tags:
+        TAG = tag
+        part = json.loads(_out("paper_fig7.json").read_text())
+        if merged is None:
+            merged = {**part, "cases": [], "merged_from": []}
+        setup = ("dx", "variant", "contact_line")
+        if any(part[k] != merged[k] for k in setup):
+            raise SystemExit(f"--merge: {_out('paper_fig7.json').name} has "
+                             f"{ {k: part[k] for k in setup} }, the first file { {k: merged[k] for k in setup} }")
+        eos = {c["eotvos"] for c in part["cases"]}
+        merged["cases"] = [c for c in merged["cases"] if c["eotvos"] not in eos] + part["cases"]
+        merged["merged_from"].append(_out("paper_fig7.json").name)
+    merged["cases"].sort(key=lambda c: c["eotvos"])
+    TAG = into
+    _out("paper_fig7.json").write_text(json.dumps(merged, indent=1))
+    plot_fig7(merged)
+
+
 def plot_fig7(out):
     """Draw Fig. 7 from the numbers in ``out`` (the content of paper_fig7.json): e/e0 against Eo,
     and the late contact angle of the Young–Laplace shape fit (where the cases have one)."""
@@ -236,9 +262,15 @@ def main():
     ap.add_argument("--from-snapshots", action="store_true",
                     help="fig7: re-measure the cases from the HDF5 files in --snapshots, without running")
     ap.add_argument("--tag", default="", help="suffix of the output files (e.g. _dx20)")
+    ap.add_argument("--merge", nargs="+", metavar="TAG", default=None,
+                    help="fig7: join the JSON files of these tags into the one of --tag, and draw it")
     args = ap.parse_args()
     global TAG
     TAG = args.tag
+    if args.merge:
+        if args.figure != "fig7":
+            raise SystemExit("--merge is for fig7 only")
+        return merge_fig7(args.merge, args.tag)
     if args.t_end is None and args.figure != "fig7":
         args.t_end = 10.0 if args.figure == "fig345" else 8.0
     {"fig345": fig345, "fig6": fig6, "fig7": fig7}[args.figure](args)
