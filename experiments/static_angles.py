@@ -31,15 +31,15 @@ def _key(case: dict) -> tuple:
     """What identifies a case in the JSON (cases from before a field existed get its old value)."""
     return (case["angle_young"], case["variant"], case["start"], round(1 / case["dx"]), case["contact_line"],
             case.get("no_slip", True), case.get("chi_factor", 2.0), case.get("wall_pressure", "adami"),
-            round(case["t_end"]))  # t = 10 and t = 30 runs of the same case are both kept
+            round(case["t_end"]), case.get("h_factor", 1.0))  # t = 10 and t = 30 runs are both kept
 
 
 def run_case(angle: int, variant: str, start: str, dx: float, t_end: float, contact_line: str = "smooth_image",
-             no_slip: bool = True, wall_pressure: str = "traction") -> dict:
+             no_slip: bool = True, wall_pressure: str = "traction", h_factor: float = 1.0) -> dict:
     s1w, s2w = WALL_TENSIONS[angle]
     scene = sphjax.scenes.sessile_drop(sigma_1w=s1w, sigma_2w=s2w, dx=dx, start=start, chi_factor=CHI_FACTOR,
                                        wall_stress=variant, contact_line=contact_line, no_slip=no_slip,
-                                       wall_pressure=wall_pressure,
+                                       wall_pressure=wall_pressure, h_factor=h_factor,
                                        box_width=3.0, box_height=1.5)  # room for the tall and flat starts
     started = time.time()
     try:
@@ -53,7 +53,7 @@ def run_case(angle: int, variant: str, start: str, dx: float, t_end: float, cont
     ke = h["kinetic_energy"][:, 0]
     return {
         "angle_young": angle, "variant": variant, "contact_line": contact_line, "start": start,
-        "no_slip": no_slip, "chi_factor": CHI_FACTOR, "wall_pressure": wall_pressure,
+        "no_slip": no_slip, "chi_factor": CHI_FACTOR, "wall_pressure": wall_pressure, "h_factor": h_factor,
         "dx": dx, "t_end": float(h["t"][-1]), "failed": failed,
         "angle": float(np.mean(h["contact_angle"][late])), "angle_std": float(np.std(h["contact_angle"][late])),
         "angle_final": float(h["contact_angle"][-1]), "height": float(np.mean(h["drop_height"][late])),
@@ -80,22 +80,25 @@ def plot_long_runs(data: dict, t_min: float = 25.0):
     pairs = {}
     for c in cases:
         ax = axes[angles.index(c["angle_young"])]
-        inv = round(1 / c["dx"])
+        inv, h = round(1 / c["dx"]), c.get("h_factor", 1.0)
+        kernel = "" if h == 1.0 else f" h={h:g}Δx"
         ax.plot(c["history"]["t"][1:], c["history"]["angle"][1:], color=colours.get(c["variant"], "k"),
-                ls="-" if inv >= 30 else ":", lw=1.2, label=f"{c['variant']} 1/{inv} {c['start']}")
-        pairs.setdefault((c["angle_young"], c["variant"], inv), []).append(c)
+                ls="--" if kernel else ("-" if inv >= 30 else ":"), lw=1.2,
+                label=f"{c['variant']} 1/{inv}{kernel} {c['start']}")
+        pairs.setdefault((c["angle_young"], c["variant"], inv, kernel), []).append(c)
     for ax, young in zip(axes, angles):
         ax.axhline(young, color="k", lw=0.8)
         ax.set(xlabel="t", ylabel="contact angle (deg)", title=f"Young {young}°",
                ylim=(young - 15, young + 15))
         ax.legend(fontsize=6)
     ax = axes[-1]
-    for (young, variant, inv), both in sorted(pairs.items()):
+    for (young, variant, inv, kernel), both in sorted(pairs.items()):
         if len(both) == 2:
             error = np.mean([c["angle"] for c in both]) - young
             cost = np.mean([c["wall_time_s"] for c in both])
-            ax.scatter(cost, error, color=colours.get(variant, "k"), marker="o" if young > 90 else "s")
-            ax.annotate(f"{variant} {young}° 1/{inv}", (cost, error), fontsize=7)
+            ax.scatter(cost, error, color=colours.get(variant, "k"), marker="o" if young > 90 else "s",
+                       facecolors="none" if kernel else None)
+            ax.annotate(f"{variant} {young}° 1/{inv}{kernel}", (cost, error), fontsize=7)
     ax.axhspan(-2, 2, color="0.9", zorder=0)  # the 2° goal
     ax.set(xscale="log", xlabel="wall time of one run to t = 30 (s, one core)",
            ylabel="equilibrium angle − Young (deg)", title="error against cost")
@@ -114,6 +117,8 @@ def main():
     ap.add_argument("--free-slip", action="store_true", help="free-slip walls (default no-slip)")
     ap.add_argument("--wall-pressures", nargs="+", default=["traction"], choices=["traction", "adami"],
                     help="wall-pressure rule (cases from before the traction rule are 'adami')")
+    ap.add_argument("--h-factor", type=float, default=1.0, help="h/dx (default 1, the paper's; the Laplace "
+                    "jump is 3–5 %% low there, experiments/README.md)")
     ap.add_argument("--plot", action="store_true", help="only draw results/static_angles_long.png from the JSON")
     args = ap.parse_args()
     data = json.loads(OUT.read_text()) if OUT.exists() else {"cases": []}
@@ -125,11 +130,12 @@ def main():
             for angle in args.angles:
                 for start in args.starts:
                     start = OTHER_START[angle] if start == "other" else start
-                    case = run_case(angle, variant, start, 1.0 / inv, args.t_end, contact_line, not args.free_slip, rule)
+                    case = run_case(angle, variant, start, 1.0 / inv, args.t_end, contact_line, not args.free_slip, rule,
+                                    args.h_factor)
                     data = json.loads(OUT.read_text()) if OUT.exists() else data  # other runs may have written
                     data["cases"] = [c for c in data["cases"] if _key(c) != _key(case)] + [case]
                     OUT.write_text(json.dumps(data, indent=1))
-                    print(f"1/dx={inv} {contact_line}/{variant}/{rule} {'free' if args.free_slip else 'no'}-slip "
+                    print(f"1/dx={inv} h/dx={args.h_factor:g} {contact_line}/{variant}/{rule} {'free' if args.free_slip else 'no'}-slip "
                           f"θ_Y={angle} start={start}: "
                           f"θ = {case['angle']:.2f} ± {case['angle_std']:.2f}  KE={case['ke_drop_late']:.2e}  "
                           f"({case['wall_time_s']:.0f} s){'  FAILED' if case['failed'] else ''}", flush=True)
