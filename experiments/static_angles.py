@@ -71,6 +71,7 @@ def plot_long_runs(data: dict, t_min: float = 25.0):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     cases = [c for c in data["cases"] if c["t_end"] >= t_min and c["contact_line"] == "smooth_image"
              and c.get("wall_pressure") == "traction"]
@@ -83,7 +84,7 @@ def plot_long_runs(data: dict, t_min: float = 25.0):
         inv, h = round(1 / c["dx"]), c.get("h_factor", 1.0)
         kernel = "" if h == 1.0 else f" h={h:g}Δx"
         ax.plot(c["history"]["t"][1:], c["history"]["angle"][1:], color=colours.get(c["variant"], "k"),
-                ls="--" if kernel else ("-" if inv >= 30 else ":"), lw=1.2,
+                ls="--" if kernel else {20: ":", 30: "-."}.get(inv, "-"), lw=1.2,
                 label=f"{c['variant']} 1/{inv}{kernel} {c['start']}")
         pairs.setdefault((c["angle_young"], c["variant"], inv, kernel), []).append(c)
     for ax, young in zip(axes, angles):
@@ -102,6 +103,7 @@ def plot_long_runs(data: dict, t_min: float = 25.0):
     ax.axhspan(-2, 2, color="0.9", zorder=0)  # the 2° goal
     ax.set(xscale="log", xlabel="wall time of one run to t = 30 (s, one core)",
            ylabel="equilibrium angle − Young (deg)", title="error against cost")
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())  # decades only: no overlapping labels
     fig.tight_layout()
     fig.savefig(OUT.with_name("static_angles_long.png"), dpi=120)
 
