@@ -37,9 +37,10 @@ PAPER_BOX = dict(box_width=3.0, box_height=1.5)  # the committed Fig. 3–6 runs
 TAG = ""  # --tag: a suffix of every output file name (runs at other settings keep the committed ones)
 
 
-def _out(name: str):
+def _out(name: str, tag: str | None = None):
+    """The results path of ``name`` with the suffix ``tag`` (default: the run's --tag)."""
     stem, _, ext = name.rpartition(".")
-    return RESULTS / f"{stem}{TAG}.{ext}"
+    return RESULTS / f"{stem}{TAG if tag is None else tag}.{ext}"
 
 
 def _save(fig, name):
@@ -199,27 +200,25 @@ def fig7(args):
     plot_fig7(out)
 
 
-def merge_fig7(tags, into):
+def merge_fig7(tags):
     """Join the cases of the fig7 JSON files written with the ``tags`` (one process per Eo, run
-    side by side) into one file written with the tag ``into``, and draw it. A case of a later tag
-    replaces a case of the same Eo from an earlier one (e.g. a longer run); the files must share
-    dx, wall-stress variant and contact-line treatment."""
-    global TAG
+    side by side) into the file of this run's --tag, and draw it. A case of a later tag replaces
+    a case of the same Eo from an earlier one (e.g. a longer run); the files must share dx,
+    wall-stress variant and contact-line treatment."""
+    setup = ("dx", "variant", "contact_line")
     merged = None
     for tag in tags:
-        TAG = tag
-        part = json.loads(_out("paper_fig7.json").read_text())
+        path = _out("paper_fig7.json", tag)
+        part = json.loads(path.read_text())
         if merged is None:
             merged = {**part, "cases": [], "merged_from": []}
-        setup = ("dx", "variant", "contact_line")
         if any(part[k] != merged[k] for k in setup):
-            raise SystemExit(f"--merge: {_out('paper_fig7.json').name} has "
-                             f"{ {k: part[k] for k in setup} }, the first file { {k: merged[k] for k in setup} }")
+            raise SystemExit(f"--merge: {path.name} has { {k: part[k] for k in setup} }, "
+                             f"the first file { {k: merged[k] for k in setup} }")
         eos = {c["eotvos"] for c in part["cases"]}
         merged["cases"] = [c for c in merged["cases"] if c["eotvos"] not in eos] + part["cases"]
-        merged["merged_from"].append(_out("paper_fig7.json").name)
+        merged["merged_from"].append(path.name)
     merged["cases"].sort(key=lambda c: c["eotvos"])
-    TAG = into
     _out("paper_fig7.json").write_text(json.dumps(merged, indent=1))
     plot_fig7(merged)
 
@@ -270,7 +269,7 @@ def main():
     if args.merge:
         if args.figure != "fig7":
             raise SystemExit("--merge is for fig7 only")
-        return merge_fig7(args.merge, args.tag)
+        return merge_fig7(args.merge)
     if args.t_end is None and args.figure != "fig7":
         args.t_end = 10.0 if args.figure == "fig345" else 8.0
     {"fig345": fig345, "fig6": fig6, "fig7": fig7}[args.figure](args)
