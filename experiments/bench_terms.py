@@ -128,12 +128,10 @@ def main():
 
     image = jax.jit(t_image)(pairs)
 
-    def t_colour(pairs, volume, image):
-        colour = contact_line.colour_channels(P, image, m)
-        grads = surface.colour_gradient(pairs, volume, colour)
-        g, c = contact_line.stress_coefficients(grads, P, image, prm, m)
-        eps, nph = 1e-8 / m.h, m.n_phases
-        return surface.surface_stress(g[:, :nph], c[:, :nph], eps) + surface.surface_stress(g[:, nph:], c[:, nph:], eps)
+    def t_colour(pairs, volume, image):  # forces.particle_surface_stress, the image given
+        grads = surface.colour_gradient(pairs, volume, contact_line.colour_channels(P, image, m))
+        pi = surface.surface_stress(grads, contact_line.stress_coefficients(P, image, prm, m), 1e-8 / m.h)
+        return pi + walls.mirrored_wall_stress(pairs, pi, P) if m.wall_stress == "S" else pi
 
     pi = jax.jit(t_colour)(pairs, volume, image)
     eta = prm.eta[jnp.clip(P.phase, 0, m.n_phases - 1)]

@@ -104,8 +104,8 @@ def _surface_parts(position, nbrs, particles, params, model):
     image = contact_line.image_colour(pairs, particles, model, position.dtype)
     colour = contact_line.colour_channels(particles, image, model)
     grads = surface.colour_gradient(pairs, volume, colour)
-    g, c = contact_line.stress_coefficients(grads, particles, image, params, model)
-    pi = surface.surface_stress(g, c, eps=1e-8 / model.h)
+    coefficients = contact_line.stress_coefficients(particles, image, params, model)
+    pi = surface.surface_stress(grads, coefficients, eps=1e-8 / model.h)
     f_surface = pairs.sum(forces.stress_pair_force(pairs, pi, volume)) / particles.mass[:, None]
     return grads, pi, f_surface, volume
 

@@ -71,23 +71,30 @@ def image_colour(pairs: Pairs, particles: Particles, model: Model, dtype):
 
 
 def colour_channels(particles: Particles, image, model: Model):
-    """C_j^t for the colour channels of the model, ``[N, T]``; ``image`` is `image_colour`.
+    """C_j^t for the colour channels the model's stress uses, ``[N, T]``; ``image`` is
+    `image_colour`. A colour gradient is linear in the colour, so each stress gets one channel:
 
-    Channels: real fluid of phase l (l < P); with an image treatment, the image colour l of wall
-    particles (P + l); with walls, every wall particle (last channel).
+    * l < P: the fluid–fluid colour of phase l: real phase-l fluid, plus the image colour l of
+      wall particles with an image treatment;
+    * walls with wall stress "A" or "B" (or "C" without an image): the real fluid of each phase
+      l, P more channels (the wall's fluid–wall interfaces); "C" with an image: all real fluid,
+      one channel (the wall's single fluid–wall interface);
+    * walls: every wall particle (last channel, the fluid's fluid–wall interface).
     """
     P = model.n_phases
     fluid = ~particles.is_wall
-    channels = [jax.nn.one_hot(jnp.where(fluid, particles.phase, NO_IMAGE), P, dtype=image.dtype)]
-    if model.contact_line != "none":
-        channels.append(image)
+    real = jax.nn.one_hot(jnp.where(fluid, particles.phase, NO_IMAGE), P, dtype=image.dtype)
+    channels = [real + image if model.contact_line != "none" else real]
+    if model.walls and model.wall_stress in ("A", "B", "C"):
+        one_interface = model.wall_stress == "C" and model.contact_line != "none"
+        channels.append(fluid[:, None].astype(image.dtype) if one_interface else real)
     if model.walls:
         channels.append(particles.is_wall[:, None].astype(image.dtype))
     return jnp.concatenate(channels, axis=1)
 
 
-def stress_coefficients(channel_gradients, particles: Particles, image, params: Params, model: Model):
-    """Gradients and σ-weights whose `surface_stress` is Π_i, per METHOD.md §7.2.
+def stress_coefficients(particles: Particles, image, params: Params, model: Model):
+    """σ-weights c_it of the `colour_channels` t such that Π_i = Σ_t c_it S(∇C_i^t), per METHOD.md §7.2.
 
     Fluid particle of phase k:  Σ_l σ^{kl} S(∇C^{l}_ff) + σ^{kw} S(∇C^{w}),
     where ∇C_ff^l counts real phase-l fluid plus (image treatments) the image colour l of walls.
@@ -96,9 +103,8 @@ def stress_coefficients(channel_gradients, particles: Particles, image, params: 
     fluid–wall interface too, (Σ_m C̃_w^m σ^{mw}) S(Σ_l ∇C^l_real) + Σ_{m,l} C̃_w^m σ^{ml} S(∇C^l_ff);
     "0": no stress; "S": no stress of its own (the mirrored fluid stress is added in `forces`)
     and twice the one-sided fluid–wall stress on fluid particles. ``image`` is `image_colour`;
-    without an image treatment (contact_line "none") B and C are A.
-    Returns ``(gradients[N, T', d], coefficients[N, T'])``; the first P columns are the
-    fluid–fluid part.
+    without an image treatment (contact_line "none") B and C are A. Returns ``[N, T]``; the
+    first P columns are the fluid–fluid part.
 
     Why C: Young's law depends on σ²ʷ − σ¹ʷ only, so a common shift of both wall tensions must
     not act on the contact line. A's wall sees each fluid phase as its own interface, and where
@@ -107,29 +113,23 @@ def stress_coefficients(channel_gradients, particles: Particles, image, params: 
     neutral to round-off (tests/test_wetting.py; the static drops in experiments/README.md).
     """
     P = model.n_phases
-    real = channel_gradients[:, :P]
-    ff = real + channel_gradients[:, P : 2 * P] if model.contact_line != "none" else real
     row = params.sigma[particles.phase]  # [N, P+1]: σ^{k,·} for fluid, σ^{w,·} for walls
     if not model.walls:
-        return ff, row[:, :P]
+        return row[:, :P]
     fluid = ~particles.is_wall[:, None]
-    wall_grad = channel_gradients[:, -1:]
     if model.wall_stress == "0":
-        return jnp.concatenate([ff, wall_grad], 1), jnp.where(fluid, row, 0.0)
+        return jnp.where(fluid, row, 0.0)
     coeff_ff = jnp.where(fluid, row[:, :P], 0.0)
-    coeff_real = jnp.where(fluid, 0.0, row[:, :P])
     coeff_wall = jnp.where(fluid, row[:, P:], 0.0)
     if model.wall_stress == "S":
         # The wall is rigid: a stress carried by wall particles acts on the wall, not on the
         # fluid. So the whole fluid–wall stress sits on the fluid side, whose colour gradient
         # holds half of the smoothed surface delta (the two sides of a planar interface are
         # mirror images): σ^{kw} S(2 ∇C^{kw}) = 2 σ^{kw} S(∇C^{kw}).
-        coeff_real, coeff_wall = jnp.zeros_like(coeff_real), 2.0 * coeff_wall
-    fluid_wall = real  # the wall's fluid–wall gradients: one per fluid phase (A, B)
+        return jnp.concatenate([coeff_ff, 2.0 * coeff_wall], 1)
+    coeff_real = jnp.where(fluid, 0.0, row[:, :P])  # the wall's fluid–wall tensions (A, B)
     if model.wall_stress in ("B", "C"):
         coeff_ff = coeff_ff + image @ params.sigma[:P, :P]  # image is zero on fluid rows
     if model.wall_stress == "C" and model.contact_line != "none":
-        fluid_wall = jnp.sum(real, axis=1, keepdims=True)  # one interface with all the fluid
         coeff_real = jnp.sum(image * row[:, :P], axis=1, keepdims=True)  # of the image phase's σ
-    return (jnp.concatenate([ff, fluid_wall, wall_grad], 1),
-            jnp.concatenate([coeff_ff, coeff_real, coeff_wall], 1))
+    return jnp.concatenate([coeff_ff, coeff_real, coeff_wall], 1)

@@ -44,9 +44,8 @@ def particle_surface_stress(pairs: Pairs, volume, particles: Particles, params: 
     image = contact_line.image_colour(pairs, particles, model, volume.dtype)
     colour = contact_line.colour_channels(particles, image, model)
     grads = surface.colour_gradient(pairs, volume, colour)
-    g, c = contact_line.stress_coefficients(grads, particles, image, params, model)
-    eps, P = 1e-8 / model.h, model.n_phases
-    stress = surface.surface_stress(g[:, :P], c[:, :P], eps) + surface.surface_stress(g[:, P:], c[:, P:], eps)
+    coefficients = contact_line.stress_coefficients(particles, image, params, model)
+    stress = surface.surface_stress(grads, coefficients, eps=1e-8 / model.h)
     if model.walls and model.wall_stress == "S":
         stress = stress + walls.mirrored_wall_stress(pairs, stress, particles)
     return stress
