@@ -123,29 +123,41 @@ def square_drop_summary(result) -> list[str]:
     return laplace_summary(result) + [f"spurious Ca    max|u| η/σ = {ca:.3g}"]
 
 
-def _late(history: dict, key: str):
-    """``(t, history[key])`` over the last quarter of the run (records with t >= ¾ t_last), or
-    None if the key is not recorded."""
+def _quarter(history: dict, key: str, which: int = 4):
+    """``(t, history[key])`` over quarter ``which`` (1..4) of the run's time span (the last
+    quarter includes t_last), or None if the key is not recorded."""
     if not history or key not in history:
         return None
     t = np.asarray(history["t"], dtype=float)
-    late = t >= t[0] + 0.75 * (t[-1] - t[0])
-    return t[late], np.asarray(history[key], dtype=float)[late]
+    lo, hi = (t[0] + f * (t[-1] - t[0]) for f in ((which - 1) / 4, which / 4))
+    inside = (t >= lo) & ((t < hi) if which < 4 else (t <= hi))
+    return t[inside], np.asarray(history[key], dtype=float)[inside]
 
 
 def _late_mean(history: dict, key: str):
     """Mean of ``history[key]`` over the last quarter of the run, or None if it is not recorded."""
-    window = _late(history, key)
+    window = _quarter(history, key)
     return None if window is None else float(np.mean(window[1]))
 
 
 def _late_drift(history: dict, key: str):
-    """Least-squares slope d(history[key])/dt over the last quarter of the run (None with fewer
-    than three records there): how far the run still is from a steady value."""
-    window = _late(history, key)
-    if window is None or len(window[0]) < 3:
+    """Whether ``history[key]`` has settled: ``(change, fluctuation, steady)`` or None (fewer
+    than two records in either of the last two quarters).
+
+    change       mean over the last quarter − mean over the third quarter;
+    fluctuation  standard deviation of the records in the last quarter;
+    steady       |change| <= max(0.1, fluctuation).
+
+    A value still relaxing at a steady rate r moves its quarter mean by r L (L a quarter's
+    length) but spreads the records of one quarter by only r L/√12, so it is never called
+    steady; a settled value that fluctuates (a contact line hopping by ±0.3°) is, where a
+    least-squares slope over one quarter would read its fluctuation as a trend."""
+    third, last = _quarter(history, key, 3), _quarter(history, key, 4)
+    if last is None or len(third[1]) < 2 or len(last[1]) < 2:
         return None
-    return float(np.polyfit(*window, 1)[0])
+    change = float(np.mean(last[1]) - np.mean(third[1]))
+    fluctuation = float(np.std(last[1]))
+    return change, fluctuation, abs(change) <= max(0.1, fluctuation)
 
 
 def _final(result, key: str, fn):
@@ -160,9 +172,8 @@ def drop_on_wall_summary(result) -> list[str]:
     history, `sphjax.observables.contact_angle`; under gravity, Eo > 0, the Young–Laplace
     outline fit `observables.young_laplace_angle` of the final state) against Young's law, the final height and base
     against ``info["theory"]`` (circular cap; exact 2-D Young–Laplace drop for Eo > 0), and the
-    final kinetic energy of the drop. The angle's drift (slope over the same window) is called
-    steady below 0.1° per unit time: the window's mean then moves by less than a tenth of a
-    degree over the window, small against the accuracy of the angle itself."""
+    final kinetic energy of the drop. The angle's drift is the change of its mean from the third to
+    the last quarter, called steady when it is within the records' fluctuation (`_late_drift`)."""
     from . import observables
     scene, history = result.scene, result.history
     info = scene.info
@@ -183,8 +194,9 @@ def drop_on_wall_summary(result) -> list[str]:
     lines = [f"contact angle  measured {angle:.2f}°   Young's law {young:.2f}°   "
              f"(error {angle - young:+.2f}°, {where})"]
     if drift is not None:
-        lines.append(f"angle drift    {drift:+.3f}° per unit time over that window "
-                     f"({'steady' if abs(drift) < 0.1 else 'still relaxing: run longer'})")
+        change, fluctuation, steady = drift
+        lines.append(f"angle drift    {change:+.2f}° from the third to the last quarter, records "
+                     f"±{fluctuation:.2f}° ({'steady' if steady else 'still relaxing: run longer'})")
     theory = info.get("theory", {})
     height = _final(result, "drop_height", observables.drop_height)
     base = _final(result, "base_width", observables.base_width)

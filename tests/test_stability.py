@@ -160,16 +160,30 @@ def test_sessile_summary_angle_is_the_late_mean_against_young():
 
 
 def test_sessile_summary_reports_the_late_drift_of_the_angle():
-    """The slope of the angle over the last quarter says whether the run reached equilibrium."""
+    """The change of the mean angle from the third to the last quarter, against the records'
+    fluctuation, says whether the run reached equilibrium."""
     scene = sessile_drop(dx=DX, box_width=2.0, box_height=1.0)
-    t = np.linspace(0.0, 8.0, 17)
+    t = np.linspace(0.0, 8.0, 17)  # quarters: t < 2, < 4, < 6, <= 8
     cap = scene.info["theory"]
     base = {"t": t, "drop_height": np.full(17, cap["height"]), "base_width": np.full(17, cap["base"]),
             "kinetic_energy": np.zeros((17, 2))}
-    relaxing = "\n".join(cli.summary_lines(_fake_result(scene, dict(base, contact_angle=95.0 - 0.5 * t))))
-    assert "angle drift    -0.500° per unit time" in relaxing and "still relaxing" in relaxing
-    steady = "\n".join(cli.summary_lines(_fake_result(scene, dict(base, contact_angle=90.0 + 0.01 * np.cos(t)))))
-    assert "angle drift" in steady and "(steady)" in steady
+
+    def drift_line(angle):
+        lines = cli.summary_lines(_fake_result(scene, dict(base, contact_angle=angle)))
+        return next(line for line in lines if line.startswith("angle drift"))
+
+    # a steady spread at 0.4°/time: quarter means 4.75 and 7 apart in t, the last quarter's
+    # records spread by 0.4 std(6, 6.5, ..., 8) = 0.28°
+    relaxing = drift_line(95.0 - 0.4 * t)
+    assert "-0.90° from the third to the last quarter, records ±0.28°" in relaxing
+    assert "still relaxing" in relaxing
+    assert "(steady)" in drift_line(90.0 + 0.01 * np.cos(t))
+    # a settled contact line hopping by ±0.3° from record to record is steady, with a trend of
+    # 0.05°/time hidden below its fluctuation as well
+    hopping = 89.4 + 0.3 * (-1.0) ** np.arange(17)
+    assert "(steady)" in drift_line(hopping) and "(steady)" in drift_line(hopping + 0.05 * t)
+    # ... but not a trend of 0.4°/time under the same hopping (0.9° against ±0.4°)
+    assert "still relaxing" in drift_line(hopping - 0.4 * t)
 
 
 def test_spreading_summary_compares_with_the_exact_drop():
