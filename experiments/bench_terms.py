@@ -86,7 +86,7 @@ def main():
     import sphjax
     from sphjax import failures, neighbours
     from sphjax.integrate import verlet_step
-    from sphjax.physics import contact_line, density, forces, surface, walls
+    from sphjax.physics import contact_line, density, forces, walls
 
     data = {"machine": machine_info(), "args": vars(args)}
     scene = build(args.inv_dx, args.dtype)
@@ -128,10 +128,8 @@ def main():
 
     image = jax.jit(t_image)(pairs)
 
-    def t_colour(pairs, volume, image):  # forces.particle_surface_stress, the image given
-        grads = surface.colour_gradient(pairs, volume, contact_line.colour_channels(P, image, m))
-        pi = surface.surface_stress(grads, contact_line.stress_coefficients(P, image, prm, m), 1e-8 / m.h)
-        return pi + walls.mirrored_wall_stress(pairs, pi, P) if m.wall_stress == "S" else pi
+    def t_colour(pairs, volume, image):
+        return forces.particle_surface_stress(pairs, volume, image, P, prm, m)
 
     pi = jax.jit(t_colour)(pairs, volume, image)
     eta = prm.eta[jnp.clip(P.phase, 0, m.n_phases - 1)]

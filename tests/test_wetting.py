@@ -15,7 +15,7 @@ import sphjax
 from sphjax import drop_shape, theory
 from sphjax.neighbours import NeighbourSearch, pair_geometry
 from sphjax.physics import density, forces, walls
-from sphjax.physics.contact_line import image_phase, smooth_image_colour
+from sphjax.physics.contact_line import image_colour, image_phase, smooth_image_colour
 from sphjax.physics.forces import particle_surface_stress
 from sphjax.scenes.wetting import hydrostatic_column, sessile_drop, spreading_drop, wall_rows
 
@@ -206,7 +206,8 @@ def _flat_fluid_wall_layer(wall_stress):
     x = s.state.position
     pairs = pair_geometry(x, NeighbourSearch(m).allocate(x), m)
     number = density.number_density(pairs, m, None)
-    stress = particle_surface_stress(pairs, density.particle_volume(number, parts, m, None), parts, s.params, m)
+    volume = density.particle_volume(number, parts, m, None)
+    stress = particle_surface_stress(pairs, volume, image_colour(pairs, parts, m, volume.dtype), parts, s.params, m)
     p_fluid = P0 + stress[:, 1, 1]
     xn = np.asarray(x)
     wall = np.asarray(parts.is_wall)

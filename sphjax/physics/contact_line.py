@@ -76,18 +76,22 @@ def colour_channels(particles: Particles, image, model: Model):
 
     * l < P: the fluid–fluid colour of phase l: real phase-l fluid, plus the image colour l of
       wall particles with an image treatment;
-    * walls with wall stress "A" or "B" (or "C" without an image): the real fluid of each phase
-      l, P more channels (the wall's fluid–wall interfaces); "C" with an image: all real fluid,
-      one channel (the wall's single fluid–wall interface);
+    * with an image treatment and wall stress "A" or "B": the real fluid of each phase l, P more
+      channels (the wall's fluid–wall interfaces); "C": all real fluid, one channel (the wall's
+      single fluid–wall interface). Without an image ("none") the fluid–fluid channels are the
+      real fluid already, and the wall rows' fluid–wall stresses use them;
     * walls: every wall particle (last channel, the fluid's fluid–wall interface).
     """
     P = model.n_phases
     fluid = ~particles.is_wall
     real = jax.nn.one_hot(jnp.where(fluid, particles.phase, NO_IMAGE), P, dtype=image.dtype)
-    channels = [real + image if model.contact_line != "none" else real]
-    if model.walls and model.wall_stress in ("A", "B", "C"):
-        one_interface = model.wall_stress == "C" and model.contact_line != "none"
-        channels.append(fluid[:, None].astype(image.dtype) if one_interface else real)
+    channels = [real]
+    if model.contact_line != "none":  # an image treatment implies walls (`Model`)
+        channels = [real + image]
+        if model.wall_stress in ("A", "B"):
+            channels.append(real)
+        elif model.wall_stress == "C":
+            channels.append(fluid[:, None].astype(image.dtype))
     if model.walls:
         channels.append(particles.is_wall[:, None].astype(image.dtype))
     return jnp.concatenate(channels, axis=1)
@@ -128,8 +132,10 @@ def stress_coefficients(particles: Particles, image, params: Params, model: Mode
         # mirror images): σ^{kw} S(2 ∇C^{kw}) = 2 σ^{kw} S(∇C^{kw}).
         return jnp.concatenate([coeff_ff, 2.0 * coeff_wall], 1)
     coeff_real = jnp.where(fluid, 0.0, row[:, :P])  # the wall's fluid–wall tensions (A, B)
+    if model.contact_line == "none":  # B and C are A; fluid and wall rows share the real channels
+        return jnp.concatenate([coeff_ff + coeff_real, coeff_wall], 1)
     if model.wall_stress in ("B", "C"):
         coeff_ff = coeff_ff + image @ params.sigma[:P, :P]  # image is zero on fluid rows
-    if model.wall_stress == "C" and model.contact_line != "none":
+    if model.wall_stress == "C":
         coeff_real = jnp.sum(image * row[:, :P], axis=1, keepdims=True)  # of the image phase's σ
     return jnp.concatenate([coeff_ff, coeff_real, coeff_wall], 1)

@@ -38,10 +38,10 @@ def viscous_pair_force(pairs: Pairs, velocity, volume, eta, is_wall):
     return coef[..., None] * v_ij
 
 
-def particle_surface_stress(pairs: Pairs, volume, particles: Particles, params: Params, model: Model):
+def particle_surface_stress(pairs: Pairs, volume, image, particles: Particles, params: Params, model: Model):
     """Π_i of every particle, ``[N, d, d]`` (METHOD.md §5, §7.2): the fluid–fluid and fluid–wall
-    CSS stresses of the model's contact-line treatment and wall-stress variant."""
-    image = contact_line.image_colour(pairs, particles, model, volume.dtype)
+    CSS stresses of the model's contact-line treatment and wall-stress variant, for the walls'
+    image colour ``image`` (`contact_line.image_colour`)."""
     colour = contact_line.colour_channels(particles, image, model)
     grads = surface.colour_gradient(pairs, volume, colour)
     coefficients = contact_line.stress_coefficients(particles, image, params, model)
@@ -77,7 +77,10 @@ def acceleration(position, velocity, nbrs, particles: Particles, params: Params,
             v_eff = walls.wall_velocity(pairs, velocity, particles)
 
     eye = jnp.eye(model.dim, dtype=position.dtype)
-    surface_stress = particle_surface_stress(pairs, volume, particles, params, model) if model.surface_tension else None
+    surface_stress = None
+    if model.surface_tension:
+        image = contact_line.image_colour(pairs, particles, model, volume.dtype)
+        surface_stress = particle_surface_stress(pairs, volume, image, particles, params, model)
     if surface_stress is not None and model.walls and model.wall_pressure == "traction":
         pressure = walls.traction_wall_pressure(pairs, pressure, surface_stress, particles)
     stress = -pressure[:, None, None] * eye
