@@ -2,21 +2,24 @@
 
 Reverse mode through a checkpointed rollout costs, per step, one value step (the forward pass
 that stores the chunk carries), one replay (the chunk recomputed to reach each step) and the
-backward pass of the step. Its floor is therefore 2 + (backward of a step / step). This script
-measures that last ratio three ways, in one process, interleaved, on the default sessile drop:
+VJP of the step (the step recomputed with its residuals, then its backward pass). Its floor is
+therefore 2 + VJP/step. This script measures that ratio, in one process, every function
+interleaved with the others, on the default sessile drop:
 
   pass    the momentum pair pass, the largest pair sum of a force evaluation,
               a_i m_i = Σ_j (A_i + A_j) F_ij x_ij + η̄_ij (s_i + s_j) F_ij (v_i − v_j),
           with A = V²(−p I + Π), s = V² (`forces.stress_pair_force` + `viscous_pair_force`):
-          its value, its VJP by JAX's autodiff, and its VJP written by hand (`momentum_vjp`)
-          (a VJP: the forward pass that keeps the residuals plus the backward pass; "backward":
-          the backward pass alone, applied to residuals computed beforehand),
-          which recomputes the pair geometry instead of storing pair residuals and reads every
-          "j side" term from the row of j (the list is symmetric), so it has no scatter-add;
+          its value, its VJP by JAX's autodiff, and its VJP written by hand (`momentum_vjp`),
+          whose backward pass recomputes the pair geometry instead of storing pair residuals
+          and reads every "j side" term from the row of j (the list is symmetric), so it has
+          no scatter-add;
   step    one `integrate.verlet_step` and its VJP (autodiff), in float64 and in float32
           (a float32 adjoint along a float64 trajectory would be the cheapest variant);
   carry   the bytes of one step's carry (state and neighbour list): what skipping the replay,
           keeping every step's carry, would hold through 10⁴ steps.
+
+"vjp" is the forward pass that keeps the residuals plus the backward pass, in one jit;
+"backward" is the backward pass alone, applied to residuals computed beforehand.
 
     python experiments/adjoint_cost.py            # -> results/adjoint_cost.json
 """
@@ -137,6 +140,12 @@ def start(dtype):
     return sc, st0, rollout.allocate(sc.model, st0.position, extra_capacity=8)
 
 
+def one_step(scene, nbrs):
+    """``f(state, params) -> state``: one Verlet step of ``scene`` with the list ``nbrs``."""
+    step = rollout.make_step(scene.model)
+    return lambda state, params: step(state, nbrs, scene.particles, params)[0]
+
+
 def main():
     sc, st0, nb = start("float64")
     n = sc.particles.n
@@ -168,8 +177,7 @@ def main():
            "pass backward by hand": (apply, (pullback_of(lambda *b: by_hand(*b, is_wall), *args), lam))}
     for dtype in ("float64", "float32"):
         sc_d, st_d, nb_d = start(dtype)
-        step = rollout.make_step(sc_d.model)
-        one = (lambda sc_d=sc_d, nb_d=nb_d, step=step: lambda s, p: step(s, nb_d, sc_d.particles, p)[0])()
+        one = one_step(sc_d, nb_d)
         ct = jax.tree.map(jnp.ones_like, st_d)
         fns[f"step value {dtype}"] = (jax.jit(one), (st_d, sc_d.params))
         fns[f"step vjp {dtype}"] = (jax.jit(lambda s, p, c, one=one: jax.vjp(one, s, p)[1](c)), (st_d, sc_d.params, ct))
