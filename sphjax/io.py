@@ -37,6 +37,7 @@ The sidecar ``<path>.xdmf`` is a temporal collection of Polyvertex grids that po
 from __future__ import annotations
 
 import dataclasses
+import importlib.metadata
 import json
 import platform
 import sys
@@ -75,10 +76,9 @@ def _open_file(path, mode: str, timeout: float = OPEN_TIMEOUT) -> h5py.File:
 def versions() -> dict:
     """Versions of Python and the packages a run depends on."""
     import jaxlib
-    import jax_md
     import sphjax
     return {"python": sys.version.split()[0], "sphjax": sphjax.__version__, "jax": jax.__version__,
-            "jaxlib": jaxlib.__version__, "jax_md": getattr(jax_md, "__version__", "unknown"),
+            "jaxlib": jaxlib.__version__, "jax_md": importlib.metadata.version("jax-md"),
             "numpy": np.__version__, "h5py": h5py.__version__}
 
 

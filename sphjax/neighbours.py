@@ -8,14 +8,52 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import importlib
+import importlib.util
+import sys
+import types
 
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jax_md import partition
 
 from .kernels import quintic_f, quintic_w
 from .model import Domain, Model
+
+
+def _import_partition():
+    """``jax_md.partition`` without running jax-md's package ``__init__``.
+
+    That ``__init__`` imports every jax-md module; ``rigid_body``, ``energy`` and ``nn`` take
+    ~10 s of a 2-core machine's time, which every process that imports sphjax (a run, a notebook
+    kernel, a test subprocess) would pay for a module it never uses (partition itself: 0.1 s).
+    If jax-md is not imported yet, ``jax_md`` is registered as a plain package module on jax-md's
+    own directory, so its submodules import as usual; any other submodule is imported the first
+    time it is read as an attribute (``import jax_md; jax_md.energy`` still works).
+    """
+    if "jax_md" not in sys.modules:
+        spec = importlib.util.find_spec("jax_md")
+        if spec is None:
+            raise ImportError("sphjax needs jax-md (pip install jax-md)")
+        package = types.ModuleType("jax_md")
+        package.__spec__, package.__file__ = spec, spec.origin
+        package.__path__ = list(spec.submodule_search_locations)
+
+        def submodule(name):
+            if not name.startswith("_"):
+                try:
+                    return importlib.import_module(f"jax_md.{name}")
+                except ModuleNotFoundError as missing:
+                    if missing.name != f"jax_md.{name}":
+                        raise
+            raise AttributeError(f"module 'jax_md' has no attribute {name!r}")
+
+        package.__getattr__ = submodule
+        sys.modules["jax_md"] = package
+    return importlib.import_module("jax_md.partition")
+
+
+partition = _import_partition()
 
 
 def displacement_fn(domain: Domain):
