@@ -1,8 +1,10 @@
-"""What every benchmark records about the machine it ran on (shared by the bench_* scripts).
+"""What every benchmark records about the machine it ran on, and how it times (shared by the
+benchmark scripts).
 
 Timings on a shared machine are noisy: each result file carries the load average before and
 after the run, the CPU model, the core count and the library versions, so a reader can tell a
-quiet run from a loaded one. Compare only numbers measured in the same run (ratios).
+quiet run from a loaded one. Compare only numbers measured in the same run (ratios): `timer`
+interleaves the functions it compares.
 """
 from __future__ import annotations
 
@@ -75,3 +77,24 @@ def write_results(path, data: dict):
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(data, indent=1))
     print(f"wrote {path}")
+
+
+def timer(fns: dict, args_of: dict, repeats: int) -> dict:
+    """Best-of-``repeats`` wall, CPU (user + system) and user time (ms) of each jitted fn,
+    interleaved so that a burst of load hits all of them alike."""
+    import jax
+    for k, f in fns.items():
+        jax.block_until_ready(f(*args_of[k]))
+    wall = {k: [] for k in fns}
+    cpu = {k: [] for k in fns}
+    user = {k: [] for k in fns}
+    for _ in range(repeats):
+        for k, f in fns.items():
+            t0, (u0, s0) = time.perf_counter(), proc_times()
+            jax.block_until_ready(f(*args_of[k]))
+            wall[k].append(time.perf_counter() - t0)
+            u1, s1 = proc_times()
+            cpu[k].append(u1 - u0 + s1 - s0)
+            user[k].append(u1 - u0)
+    return {k: {"wall_ms": 1e3 * min(wall[k]), "cpu_ms": 1e3 * min(cpu[k]), "user_ms": 1e3 * min(user[k])}
+            for k in fns}

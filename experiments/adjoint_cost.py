@@ -25,21 +25,18 @@ interleaved with the others, on the default sessile drop:
 """
 from __future__ import annotations
 
-import json
-import math
 import pathlib
-import time
 
 import jax
 import jax.numpy as jnp
 
 import sphjax
 from sphjax import kernels, rollout
-from sphjax.integrate import initial_state
 from sphjax.neighbours import pair_geometry
 from sphjax.physics.forces import stress_pair_force, viscous_pair_force
+from sphjax.simulate import prepare
 
-from _machine import machine_info
+from _machine import machine_info, timer, write_results
 
 jax.config.update("jax_enable_x64", True)
 RESULTS = pathlib.Path(__file__).parent / "results"
@@ -120,24 +117,10 @@ def momentum_vjp(model, nbrs, forward):
     return fn
 
 
-def best_times(fns: dict, rounds: int) -> dict:
-    """Fastest wall time (s) of each ``name: (fn, args)``, the functions interleaved round by round."""
-    for fn, args in fns.values():
-        jax.block_until_ready(fn(*args))
-    best = {k: math.inf for k in fns}
-    for _ in range(rounds):
-        for k, (fn, args) in fns.items():
-            started = time.perf_counter()
-            jax.block_until_ready(fn(*args))
-            best[k] = min(best[k], time.perf_counter() - started)
-    return best
-
-
 def start(dtype):
-    sc = sphjax.scenes.sessile_drop(dtype=dtype)
-    nb0 = rollout.allocate(sc.model, sc.state.position)
-    st0 = initial_state(sc.state, nb0, sc.particles, sc.params, sc.model)
-    return sc, st0, rollout.allocate(sc.model, st0.position, extra_capacity=8)
+    """The default sessile drop in ``dtype``, its initial state and a list with room to spare."""
+    scene = sphjax.scenes.sessile_drop(dtype=dtype)
+    return (scene, *prepare(scene, extra_capacity=8))
 
 
 def one_step(scene, nbrs):
@@ -182,17 +165,17 @@ def main():
         fns[f"step value {dtype}"] = (jax.jit(one), (st_d, sc_d.params))
         fns[f"step vjp {dtype}"] = (jax.jit(lambda s, p, c, one=one: jax.vjp(one, s, p)[1](c)), (st_d, sc_d.params, ct))
         fns[f"step backward {dtype}"] = (apply, (pullback_of(one, st_d, sc_d.params), ct))
-    best = best_times(fns, rounds=20)
-    ms = {k: 1e3 * v for k, v in best.items()}
-    ratios = {"pass: autodiff vjp / value": best["pass vjp autodiff"] / best["pass value"],
-              "pass: hand vjp / value": best["pass vjp by hand"] / best["pass value"],
-              "pass: autodiff / hand": best["pass vjp autodiff"] / best["pass vjp by hand"],
-              "pass: autodiff backward / value": best["pass backward autodiff"] / best["pass value"],
-              "pass: hand backward / value": best["pass backward by hand"] / best["pass value"],
-              "step: backward float64 / value float64": best["step backward float64"] / best["step value float64"],
-              "step: backward float32 / value float64": best["step backward float32"] / best["step value float64"],
-              "step: vjp float64 / value float64": best["step vjp float64"] / best["step value float64"],
-              "step: vjp float32 / value float64": best["step vjp float32"] / best["step value float64"]}
+    times = timer({k: f for k, (f, _) in fns.items()}, {k: a for k, (_, a) in fns.items()}, repeats=20)
+    ms = {k: t["wall_ms"] for k, t in times.items()}
+    ratios = {"pass: autodiff vjp / value": ms["pass vjp autodiff"] / ms["pass value"],
+              "pass: hand vjp / value": ms["pass vjp by hand"] / ms["pass value"],
+              "pass: autodiff / hand": ms["pass vjp autodiff"] / ms["pass vjp by hand"],
+              "pass: autodiff backward / value": ms["pass backward autodiff"] / ms["pass value"],
+              "pass: hand backward / value": ms["pass backward by hand"] / ms["pass value"],
+              "step: backward float64 / value float64": ms["step backward float64"] / ms["step value float64"],
+              "step: backward float32 / value float64": ms["step backward float32"] / ms["step value float64"],
+              "step: vjp float64 / value float64": ms["step vjp float64"] / ms["step value float64"],
+              "step: vjp float32 / value float64": ms["step vjp float32"] / ms["step value float64"]}
     for k, v in ms.items():
         print(f"{k:26s} {v:7.2f} ms")
     for k, v in ratios.items():
@@ -201,12 +184,9 @@ def main():
              "list_bytes": int(nb.idx.nbytes + nb.reference_position.nbytes)}
     carry["all_carries_of_1e4_steps_gb"] = 1e4 * (carry["state_bytes"] + carry["list_bytes"]) / 1e9
     print("one step's carry:", carry)
-    RESULTS.mkdir(exist_ok=True)
-    out = RESULTS / "adjoint_cost.json"
-    out.write_text(json.dumps({"machine": machine_info(), "scene": {"name": "sessile_drop()", "n": n,
-                                                                    "pair_slots": list(nb.idx.shape)},
-                               "best_ms_of_20": ms, "ratios": ratios, "carry": carry, "hand_vs_autodiff": agreement}, indent=1))
-    print("wrote", out)
+    write_results(RESULTS / "adjoint_cost.json",
+                  {"machine": machine_info(), "scene": {"name": "sessile_drop()", "n": n, "pair_slots": list(nb.idx.shape)},
+                   "best_ms_of_20": ms, "ratios": ratios, "carry": carry, "hand_vs_autodiff": agreement})
 
 
 if __name__ == "__main__":

@@ -26,34 +26,12 @@ import dataclasses
 import importlib
 import pathlib
 import sys
-import time
 
 HERE = pathlib.Path(__file__).parent
 sys.path.insert(0, str(HERE))
-from _machine import machine_info, proc_times, write_results  # noqa: E402
+from _machine import machine_info, timer, write_results  # noqa: E402
 
 RESULTS = HERE / "results"
-
-
-def timer(fns: dict, args_of: dict, repeats: int) -> dict:
-    """Best-of-``repeats`` wall, CPU (user + system) and user time (ms) of each jitted fn,
-    interleaved so that a burst of load hits all of them alike."""
-    import jax
-    for k, f in fns.items():
-        jax.block_until_ready(f(*args_of[k]))
-    wall = {k: [] for k in fns}
-    cpu = {k: [] for k in fns}
-    user = {k: [] for k in fns}
-    for _ in range(repeats):
-        for k, f in fns.items():
-            t0, (u0, s0) = time.perf_counter(), proc_times()
-            jax.block_until_ready(f(*args_of[k]))
-            wall[k].append(time.perf_counter() - t0)
-            u1, s1 = proc_times()
-            cpu[k].append(u1 - u0 + s1 - s0)
-            user[k].append(u1 - u0)
-    return {k: {"wall_ms": 1e3 * min(wall[k]), "cpu_ms": 1e3 * min(cpu[k]), "user_ms": 1e3 * min(user[k])}
-            for k in fns}
 
 
 def hlo_size(jitted, *args) -> int:
