@@ -81,7 +81,7 @@ def main():
     out = sim.compiled_chunk(m, args.steps)(state, nbrs, P, prm, bounds)
     state, nbrs = out["state"], out["nbrs"]
     x, v, p_prev = state.position, state.velocity, state.pressure
-    search = sim._search(m)  # the cached search whose list functions simulate uses
+    search = sim.search_for(m)  # the cached search whose list functions simulate uses
 
     # ---- 1. the terms, each jitted with its inputs precomputed
     pairs = jax.jit(lambda x, nb: neighbours.pair_geometry(x, nb, m))(x, nbrs)
