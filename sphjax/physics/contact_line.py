@@ -85,8 +85,9 @@ def colour_channels(particles: Particles, image, model: Model):
     P = model.n_phases
     fluid = ~particles.is_wall
     real = jax.nn.one_hot(jnp.where(fluid, particles.phase, NO_IMAGE), P, dtype=image.dtype)
-    channels = [real]
-    if model.contact_line != "none":  # an image treatment implies walls (`Model`)
+    if model.contact_line == "none":
+        channels = [real]
+    else:  # an image treatment implies walls (`Model`)
         channels = [real + image]
         if model.wall_stress in ("A", "B"):
             channels.append(real)
