@@ -14,8 +14,9 @@ The replacement patches sphjax's functions in this process, and sphjax caches co
 model, so every case runs in its own process (``--case``); the default runs them all, two at a
 time, and writes results/mirror_point.json.
 
-    python experiments/mirror_point.py                 # ~25 minutes on 2 cores
-    python experiments/mirror_point.py --case all_90   # one case, printed
+    python experiments/mirror_point.py                 # ~45 minutes on 2 cores
+    python experiments/mirror_point.py --cases all_90_dx30 S_90_dx30   # some, merged into the JSON
+    python experiments/mirror_point.py --case all_90   # one case in this process, printed
 """
 from __future__ import annotations
 
@@ -31,14 +32,21 @@ import numpy as np
 
 HERE = pathlib.Path(__file__).parent
 H_M = 0.5  # kernel h around the mirror point, in Δx
-# name: (parts from the mirror point, sigma_1w, sigma_2w, box (w, h), t_end)
+ALL = ("colour", "stress", "pressure")
+# name: (parts from the mirror point, sigma_1w, sigma_2w, box (w, h), t_end, 1/dx[, scene keywords]);
+# no parts: the scene's own averages (S unless the keywords say otherwise), for comparison. The wall
+# pressure is eq. 27 ("adami") unless the keywords say otherwise; for S it equals the traction rule.
 CASES = {
-    "colour_90": (("colour",), 0.0, 0.0, (2.0, 1.0), 16.0),
-    "stress_pressure_90": (("stress", "pressure"), 0.0, 0.0, (2.0, 1.0), 16.0),
-    "colour_pressure_90": (("colour", "pressure"), 0.0, 0.0, (2.0, 1.0), 16.0),
-    "all_90": (("colour", "stress", "pressure"), 0.0, 0.0, (2.0, 1.0), 16.0),
-    "all_120": (("colour", "stress", "pressure"), 1.0, 0.5, (3.0, 1.5), 30.0),
-    "all_60": (("colour", "stress", "pressure"), 0.5, 1.0, (3.0, 1.5), 30.0),
+    "colour_90": (("colour",), 0.0, 0.0, (2.0, 1.0), 16.0, 20),
+    "stress_pressure_90": (("stress", "pressure"), 0.0, 0.0, (2.0, 1.0), 16.0, 20),
+    "colour_pressure_90": (("colour", "pressure"), 0.0, 0.0, (2.0, 1.0), 16.0, 20),
+    "all_90": (ALL, 0.0, 0.0, (2.0, 1.0), 16.0, 20),
+    "all_120": (ALL, 1.0, 0.5, (3.0, 1.5), 30.0, 20),
+    "all_60": (ALL, 0.5, 1.0, (3.0, 1.5), 30.0, 20),
+    "all_90_dx30": (ALL, 0.0, 0.0, (2.0, 1.0), 16.0, 30),
+    "S_90_dx30": ((), 0.0, 0.0, (2.0, 1.0), 16.0, 30),
+    "C_90_dx30": ((), 0.0, 0.0, (2.0, 1.0), 16.0, 30, {"wall_stress": "C", "wall_pressure": "traction"}),
+    "none_90_dx30": ((), 0.0, 0.0, (2.0, 1.0), 16.0, 30, {"contact_line": "none", "wall_pressure": "traction"}),
 }
 
 
@@ -96,9 +104,9 @@ def install(scene, parts, h_m=H_M):
 
 def run_case(name: str) -> dict:
     import sphjax
-    parts, s1, s2, (bw, bh), t_end = CASES[name]
-    scene = sphjax.scenes.sessile_drop(dx=1 / 20, box_width=bw, box_height=bh, sigma_1w=s1, sigma_2w=s2,
-                                       wall_pressure="adami")
+    parts, s1, s2, (bw, bh), t_end, inv_dx, *extra = CASES[name]
+    kw = {"wall_pressure": "adami", **(extra[0] if extra else {})}
+    scene = sphjax.scenes.sessile_drop(dx=1 / inv_dx, box_width=bw, box_height=bh, sigma_1w=s1, sigma_2w=s2, **kw)
     install(scene, parts)
     started = time.time()
     result = sphjax.simulate(scene, t_end, n_records=int(20 * t_end), progress=False)
@@ -107,6 +115,7 @@ def run_case(name: str) -> dict:
     steps = np.flatnonzero(np.diff(b) < -0.5 * scene.model.dx)
     last = t >= 0.75 * t_end
     return {"parts": list(parts), "young_angle": scene.info["young_angle"], "box": [bw, bh], "t_end": t_end,
+            "inv_dx": inv_dx, "scene_keywords": kw,
             "wall_s": time.time() - started, "base_steps": [float(t[i + 1]) for i in steps],
             "ke_t5_8": float(ke[(t >= 5) & (t <= 8)].mean()), "ke_t_ge_10": float(ke[t >= 10].mean()),
             "angle_last_quarter": float(a[last].mean()), "angle_last_quarter_std": float(a[last].std()),
@@ -117,25 +126,29 @@ def run_case(name: str) -> dict:
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--case", choices=sorted(CASES), help="run one case in this process and print its JSON")
+    parser.add_argument("--cases", nargs="+", choices=sorted(CASES), default=sorted(CASES),
+                        help="run these (default: all) and merge them into the existing JSON")
     parser.add_argument("--jobs", type=int, default=2)
     args = parser.parse_args()
     if args.case:
         print(json.dumps(run_case(args.case)))
         return
     from _machine import machine_info, write_results
-    out = {"what": __doc__.split("\n")[0], "h_m_over_dx": H_M, "machine": machine_info(), "cases": {}}
+    path = HERE / "results" / "mirror_point.json"
+    cases = json.loads(path.read_text())["cases"] if path.exists() else {}
+    out = {"what": __doc__.split("\n")[0], "h_m_over_dx": H_M, "machine": machine_info(), "cases": cases}
 
     def one(name):
         done = subprocess.run([sys.executable, __file__, "--case", name], capture_output=True, text=True, check=True)
         return name, json.loads(done.stdout.strip().splitlines()[-1])
 
     with ThreadPoolExecutor(args.jobs) as pool:
-        for name, case in pool.map(one, sorted(CASES, key=lambda n: -CASES[n][4])):
+        for name, case in pool.map(one, sorted(args.cases, key=lambda n: -CASES[n][4] * CASES[n][5])):
             out["cases"][name] = case
             print(f"{name:20s} steps {len(case['base_steps'])}, KE t∈[5,8] {case['ke_t5_8']:.1e}, t≥10 "
                   f"{case['ke_t_ge_10']:.1e}, angle {case['angle_last_quarter']:.2f}° (Young {case['young_angle']:.0f}°), "
                   f"{case['wall_s']:.0f} s", flush=True)
-    write_results(HERE / "results" / "mirror_point.json", out)
+    write_results(path, out)
 
 
 if __name__ == "__main__":
