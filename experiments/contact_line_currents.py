@@ -40,12 +40,13 @@ SLAB_CASES = {"S": {}, "C": {"wall_stress": "C"}, "none": {"contact_line": "none
 
 
 def slab(**kw):
-    """`sessile_drop`'s channel with phase 1 in |x − box_width/2| < 1/2, wall to lid (equal
+    """`sessile_drop`'s channel with phase 1 in |x − centre_x| < 1/2, wall to lid (equal
     densities, so the masses are those of the drop scene). No shape observables: a slab has no cap."""
     scene = sphjax.scenes.sessile_drop(dx=DX, **kw)
     x = np.asarray(scene.state.position)
     fluid = ~np.asarray(scene.particles.is_wall)
-    phase = np.where(fluid, np.where(np.abs(x[:, 0] - 1.0) < 0.5, 0, 1), np.asarray(scene.particles.phase))
+    in_slab = np.abs(x[:, 0] - scene.info["centre_x"]) < 0.5
+    phase = np.where(fluid, np.where(in_slab, 0, 1), np.asarray(scene.particles.phase))
     info = {k: v for k, v in scene.info.items() if k not in ("observables", "theory")}
     return scene.replace(particles=scene.particles.replace(phase=jnp.asarray(phase, jnp.int32)),
                          info=dict(info, observables={}, name="slab"))

@@ -83,9 +83,7 @@ def install(scene, parts, h_m=H_M):
             mirror_mean(pairs, particles, colour))
 
     def wall_stress(pairs, stress, particles):
-        n = walls.wall_normal(pairs, particles)
-        reflect = jnp.eye(dim, dtype=n.dtype) - 2.0 * n[:, :, None] * n[:, None, :]
-        mirrored = jnp.einsum("nab,nbc,ncd->nad", reflect, mirror_mean(pairs, particles, stress), reflect)
+        mirrored = walls.reflected_in_wall(mirror_mean(pairs, particles, stress), walls.wall_normal(pairs, particles))
         return jnp.zeros_like(stress).at[particles.wall_ids].set(mirrored)
 
     def wall_pressure(pairs, pressure, density, particles, params, gravity):

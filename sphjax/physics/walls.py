@@ -103,9 +103,13 @@ def mirrored_wall_stress(pairs: Pairs, stress, particles: Particles):
     extrapolation, without the reflection, cancels the interface's pull on the contact line:
     120° drops then go to 139–163°).
     """
-    n = wall_normal(pairs, particles)
-    d = n.shape[-1]
-    reflect = jnp.eye(d, dtype=n.dtype) - 2.0 * n[:, :, None] * n[:, None, :]
-    extrapolated = fluid_average(pairs, stress, particles)
-    mirrored = jnp.einsum("nab,nbc,ncd->nad", reflect, extrapolated, reflect)
+    mirrored = reflected_in_wall(fluid_average(pairs, stress, particles), wall_normal(pairs, particles))
     return jnp.zeros_like(stress).at[particles.wall_ids].set(mirrored)
+
+
+def reflected_in_wall(stress, normal):
+    """R Π R with R = I − 2 n n, for wall-row stresses ``stress[N_w, d, d]`` and unit normals
+    ``normal[N_w, d]``: the normal traction Π_nn is kept, the shear traction Π_nt changes sign."""
+    d = normal.shape[-1]
+    reflect = jnp.eye(d, dtype=normal.dtype) - 2.0 * normal[:, :, None] * normal[:, None, :]
+    return jnp.einsum("nab,nbc,ncd->nad", reflect, stress, reflect)
