@@ -97,19 +97,20 @@ def main():
     volume, rho, p, _ = jax.jit(t_density)(pairs, weight)
 
     def t_walls(pairs, p, rho, v):
-        return walls.wall_pressure(pairs, p, rho, P, prm, m.gravity), walls.wall_velocity(pairs, v, P)
+        wall = walls.wall_neighbours(pairs, P, m)
+        return walls.wall_pressure(wall, p, rho, P, prm, m.gravity), walls.wall_velocity(wall, v, P), wall
 
-    p, v_eff = jax.jit(t_walls)(pairs, p, rho, v)
+    p, v_eff, wall = jax.jit(t_walls)(pairs, p, rho, v)
 
-    def t_image(pairs):
-        return contact_line.image_colour(pairs, P, m, x.dtype)
+    def t_image(pairs, wall):
+        return contact_line.image_colour(pairs, P, m, x.dtype, wall)
 
-    image = jax.jit(t_image)(pairs)
+    image = jax.jit(t_image)(pairs, wall)
 
-    def t_colour(pairs, volume, image):
-        return forces.particle_surface_stress(pairs, volume, image, P, prm, m)
+    def t_colour(pairs, volume, image, wall):
+        return forces.particle_surface_stress(pairs, volume, image, P, prm, m, wall)
 
-    pi = jax.jit(t_colour)(pairs, volume, image)
+    pi = jax.jit(t_colour)(pairs, volume, image, wall)
     eta = prm.eta[jnp.clip(P.phase, 0, m.n_phases - 1)]
 
     def t_forces(pairs, p, pi, volume, v_eff):
@@ -141,8 +142,8 @@ def main():
     terms = {"geometry": (lambda x, nb: neighbours.pair_geometry(x, nb, m), (x, nbrs)),
              "density_eos": (t_density, (pairs, weight)),
              "wall_extrapolation": (t_walls, (pairs, p, rho, v)),
-             "image_phase": (t_image, (pairs,)),
-             "colour_gradient_css": (t_colour, (pairs, volume, image)),
+             "image_phase": (t_image, (pairs, wall)),
+             "colour_gradient_css": (t_colour, (pairs, volume, image, wall)),
              "forces": (t_forces, (pairs, p, pi, volume, v_eff)),
              "verlet_and_checks": (t_integrate, (state, acc)),
              "neighbour_check": (t_update, (x, nbrs)),

@@ -24,6 +24,7 @@ import numpy as np
 CONTACT_LINE_TREATMENTS = ("none", "image", "smooth_image")
 WALL_STRESS_VARIANTS = ("0", "A", "B", "C", "S")
 WALL_PRESSURE_RULES = ("traction", "adami")
+WALL_AVERAGES = ("shepard", "mirror")
 DTYPES = ("float32", "float64")
 
 
@@ -57,20 +58,28 @@ class State:
 @dataclasses.dataclass(frozen=True)
 class Particles:
     """Per-particle constants: ``phase`` (int, 0..P-1 fluid, P for walls), ``mass``, ``is_wall``,
-    and ``wall_ids``, the indices of the wall particles (int32 ``[N_w]``, increasing; its length
-    is fixed at trace time, so wall-only terms work on N_w rows instead of N). Build with
-    `Particles.of`, which derives ``wall_ids`` from ``is_wall``."""
+    ``wall_ids``, the indices of the wall particles (int32 ``[N_w]``, increasing; its length
+    is fixed at trace time, so wall-only terms work on N_w rows instead of N), and
+    ``wall_mirror`` ``[N_w, d]``, the vector 2 d_w n_w from each wall particle to its mirror
+    point in the fluid (d_w its depth below the wall surface, n_w the normal into the fluid),
+    which ``Model.wall_average = "mirror"`` needs; shape ``[N_w, 0]`` where the builder does not
+    know the wall's surface. Build with `Particles.of`, which derives ``wall_ids`` from ``is_wall``."""
 
     phase: jax.Array
     mass: jax.Array
     is_wall: jax.Array
     wall_ids: jax.Array
+    wall_mirror: jax.Array
 
     @classmethod
-    def of(cls, phase, mass, is_wall) -> "Particles":
+    def of(cls, phase, mass, is_wall, wall_mirror=None) -> "Particles":
+        """``wall_mirror`` ``[N_w, d]`` in the order of the wall particles (None: not known)."""
         wall_ids = np.flatnonzero(np.asarray(is_wall)).astype(np.int32)
-        return cls(phase=jnp.asarray(phase), mass=jnp.asarray(mass), is_wall=jnp.asarray(is_wall),
-                   wall_ids=jnp.asarray(wall_ids))
+        mass = jnp.asarray(mass)
+        if wall_mirror is None:
+            wall_mirror = np.zeros((len(wall_ids), 0))
+        return cls(phase=jnp.asarray(phase), mass=mass, is_wall=jnp.asarray(is_wall),
+                   wall_ids=jnp.asarray(wall_ids), wall_mirror=jnp.asarray(wall_mirror, dtype=mass.dtype))
 
     def replace(self, **kw) -> "Particles":
         return dataclasses.replace(self, **kw)
@@ -182,6 +191,11 @@ class Model:
                    runs; C, the paper's continuation of the stress into the wall, keeps the
                    quietest contact line at 90° but is 8° short at 120°). The evidence is in
                    experiments/README.md.
+    wall_average   "shepard" (default) or "mirror": where the wall particles' pressure, ghost
+                   velocity, mirrored stress and smooth image colour are averaged from, the
+                   fluid around the wall particle itself or around its mirror point
+                   (`walls.wall_neighbours`; needs ``particles.wall_mirror``). "mirror" keeps
+                   the 90° contact line 13× quieter than "shepard" at Δx = 1/30 (experiments/README.md).
     wall_pressure  "traction" (default): Adami's extrapolated wall pressure corrected so that the
                    normal traction −p + Π_nn is continuous across the wall when there is a
                    surface stress (`walls.traction_wall_pressure`); "adami": eq. 27 as published
@@ -203,6 +217,7 @@ class Model:
     contact_line: str = "none"
     wall_stress: str = "S"
     wall_pressure: str = "traction"
+    wall_average: str = "shepard"
     no_slip: bool = True
     dtype: str = "float64"
     skin: float = 0.5
@@ -219,6 +234,8 @@ class Model:
             raise ValueError(f"wall_stress must be one of {WALL_STRESS_VARIANTS}, got {self.wall_stress!r}")
         if self.wall_pressure not in WALL_PRESSURE_RULES:
             raise ValueError(f"wall_pressure must be one of {WALL_PRESSURE_RULES}, got {self.wall_pressure!r}")
+        if self.wall_average not in WALL_AVERAGES:
+            raise ValueError(f"wall_average must be one of {WALL_AVERAGES}, got {self.wall_average!r}")
         if self.dtype not in DTYPES:
             raise ValueError(f"dtype must be one of {DTYPES}, got {self.dtype!r}")
         if not self.dx > 0 or not self.h > 0:

@@ -100,6 +100,22 @@ def check_positions(position, domain, dx: float, min_distance: float = 0.5):
                          f"neighbour that close)")
 
 
+def check_wall_mirror(wall_mirror, n_wall: int, dim: int, wall_average: str):
+    """wall_average="mirror" needs every wall particle's vector to its mirror point, ``[N_w, d]``,
+    finite and nonzero (a wall particle in the wall surface has no mirror point of its own)."""
+    if wall_average != "mirror":
+        return
+    if wall_mirror is None or np.size(wall_mirror) == 0:
+        raise ValueError("wall_average='mirror' needs particles.wall_mirror, each wall particle's vector 2 d_w n_w "
+                         "to its mirror point (the builders of sphjax.scenes.wetting supply it; for a scene of "
+                         "your own pass wall_mirror=[N_w, d] to scenes.base.assemble), or use wall_average='shepard'")
+    _shape("wall_mirror", wall_mirror, (n_wall, dim))
+    length = np.linalg.norm(np.asarray(wall_mirror, dtype=float), axis=-1)
+    if not (np.isfinite(length).all() and (length > 0).all()):
+        raise ValueError("wall_mirror must be finite and nonzero for every wall particle (wall_average='mirror'), "
+                         f"got {int((~(length > 0)).sum())} zero or non-finite rows")
+
+
 # ----------------------------------------------------------------------------- what simulate is given
 
 
@@ -138,6 +154,7 @@ def check_scene(scene: Scene):
     if not np.array_equal(np.asarray(scene.particles.wall_ids), np.flatnonzero(np.asarray(scene.particles.is_wall))):
         raise ValueError("particles.wall_ids must be the indices of the wall particles, "
                          "np.flatnonzero(particles.is_wall): build Particles with Particles.of(phase, mass, is_wall)")
+    check_wall_mirror(np.asarray(scene.particles.wall_mirror), len(scene.particles.wall_ids), m.dim, m.wall_average)
     mass = np.asarray(scene.particles.mass)
     if not (np.isfinite(mass).all() and (mass > 0).all()):
         raise ValueError("particles.mass must be finite and > 0 for every particle")

@@ -25,7 +25,7 @@ from sphjax import kernels
 from sphjax.integrate import initial_state, verlet_step
 from sphjax.model import Domain
 from sphjax.neighbours import NeighbourSearch, pair_geometry
-from sphjax.physics import contact_line, density, forces, surface
+from sphjax.physics import contact_line, density, forces, surface, walls
 from sphjax.scenes.base import assemble, lattice, sigma_matrix
 
 DX = 0.05
@@ -101,7 +101,8 @@ def _surface_parts(position, nbrs, particles, params, model):
     library's own building blocks, as `forces.acceleration` assembles them."""
     pairs = pair_geometry(position, nbrs, model)
     volume = density.particle_volume(density.number_density(pairs, model), particles, model)
-    image = contact_line.image_colour(pairs, particles, model, position.dtype)
+    wall = walls.wall_neighbours(pairs, particles, model) if model.walls else None
+    image = contact_line.image_colour(pairs, particles, model, position.dtype, wall)
     colour = contact_line.colour_channels(particles, image, model)
     grads = surface.colour_gradient(pairs, volume, colour)
     coefficients = contact_line.stress_coefficients(particles, image, params, model)

@@ -207,7 +207,9 @@ def _flat_fluid_wall_layer(wall_stress):
     pairs = pair_geometry(x, NeighbourSearch(m).allocate(x), m)
     number = density.number_density(pairs, m, None)
     volume = density.particle_volume(number, parts, m, None)
-    stress = particle_surface_stress(pairs, volume, image_colour(pairs, parts, m, volume.dtype), parts, s.params, m)
+    wall_nbrs = walls.wall_neighbours(pairs, parts, m)
+    stress = particle_surface_stress(pairs, volume, image_colour(pairs, parts, m, volume.dtype, wall_nbrs), parts,
+                                     s.params, m, wall_nbrs)
     p_fluid = P0 + stress[:, 1, 1]
     xn = np.asarray(x)
     wall = np.asarray(parts.is_wall)
@@ -217,7 +219,7 @@ def _flat_fluid_wall_layer(wall_stress):
     def tension(p, rows):
         return float(jnp.sum((P0 - p + stress[:, 0, 0])[rows])) * m.dx**2 / m.domain.length[0]
 
-    return dict(scene=s, parts=parts, pairs=pairs, number=number, stress=stress, p_fluid=p_fluid,
+    return dict(scene=s, parts=parts, pairs=pairs, wall_nbrs=wall_nbrs, number=number, stress=stress, p_fluid=p_fluid,
                 floor=floor, lower_fluid=lower_fluid, tension=tension)
 
 
@@ -228,11 +230,12 @@ def test_traction_wall_pressure_gives_each_half_of_a_fluid_wall_layer_half_the_t
     the wall rows carry 0.71: the layer pulls with 1.21 σ¹ʷ, the bias measured on the static
     drops."""
     layer = _flat_fluid_wall_layer("C")
-    s, parts, pairs, stress, floor = layer["scene"], layer["parts"], layer["pairs"], layer["stress"], layer["floor"]
+    s, parts, stress, floor = layer["scene"], layer["parts"], layer["stress"], layer["floor"]
     tension = layer["tension"]
-    adami = walls.wall_pressure(pairs, layer["p_fluid"], density.density_summation(layer["number"], parts), parts,
+    wall_nbrs = layer["wall_nbrs"]
+    adami = walls.wall_pressure(wall_nbrs, layer["p_fluid"], density.density_summation(layer["number"], parts), parts,
                                 s.params, False)
-    traction = walls.traction_wall_pressure(pairs, adami, stress, parts)
+    traction = walls.traction_wall_pressure(wall_nbrs, adami, stress, parts)
     assert tension(layer["p_fluid"], layer["lower_fluid"]) == pytest.approx(0.5004, abs=1e-4)
     assert tension(traction, floor) == pytest.approx(0.5, abs=1e-3)
     assert np.allclose(np.asarray(P0 - traction + stress[:, 1, 1])[floor], 0.0, atol=1e-12)
@@ -335,8 +338,12 @@ def test_drop_shape_handles_a_drop_across_the_periodic_boundary():
 # ----------------------------------------------------------------------------- runs
 
 
-def test_hydrostatic_column_settles_with_the_right_gradient():
-    scene = hydrostatic_column()
+@pytest.mark.parametrize("wall_average", ["shepard", "mirror"])
+def test_hydrostatic_column_settles_with_the_right_gradient(wall_average):
+    """Eq. 27's body-force term extrapolates p_f + ρ_f g·(x_w − x_f) from each fluid neighbour, so
+    the wall pressure is hydrostatic with either set of weights, the wall's own or its mirror
+    point's."""
+    scene = hydrostatic_column(wall_average=wall_average)
     assert scene.info["n_fluid"] == 200 and scene.info["n_wall"] == 60
     result = sphjax.simulate(scene, t_end=2.5, n_records=5)  # ~2000 steps: the start rings briefly
     fluid = ~np.asarray(scene.particles.is_wall)
@@ -381,15 +388,16 @@ def _accelerations_at_rest(scene, particles, params):
     return np.asarray(forces.acceleration(x, jnp.zeros_like(x), nbrs, particles, params, scene.model)[0])
 
 
-@pytest.mark.parametrize("variant, neutral", [("C", True), ("S", True), ("B", False)])
-def test_a_common_shift_of_the_wall_tensions_is_neutral(variant, neutral):
+@pytest.mark.parametrize("variant, neutral, wall_average", [("C", True, "shepard"), ("S", True, "shepard"),
+                                                           ("B", False, "shepard"), ("S", True, "mirror")])
+def test_a_common_shift_of_the_wall_tensions_is_neutral(variant, neutral, wall_average):
     """Young's law depends on σ²ʷ − σ¹ʷ only, so adding s to both wall tensions must act on the
     fluid as an adhesion that does not care which fluid is at the wall: the change of every
     fluid acceleration is the same for the drop on the wall as for the wall under ambient fluid
     alone. Exact (to round-off) for C and S, whose walls feel the fluid as one phase; B's walls
     sum σ^{wl} S(∇C^l) over the phases, and since |∇C¹| + |∇C²| > |∇C¹ + ∇C²| where the two
     meet, its wall tension rises at the contact line (the 90° drop reads 83° at s = 0.5)."""
-    s = sessile_drop(dx=1 / 20, wall_stress=variant)
+    s = sessile_drop(dx=1 / 20, wall_stress=variant, wall_average=wall_average)
     ambient = s.particles.replace(phase=jnp.where(s.particles.is_wall, s.particles.phase, 1))
 
     def shift_response(particles):

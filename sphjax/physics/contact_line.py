@@ -56,15 +56,22 @@ def smooth_image_colour(pairs: Pairs, particles: Particles, search_radius: float
     return jnp.zeros((particles.n, n_phases), w.dtype).at[particles.wall_ids].set(mean)
 
 
-def image_colour(pairs: Pairs, particles: Particles, model: Model, dtype):
+def image_colour(pairs: Pairs, particles: Particles, model: Model, dtype, wall=None):
     """C̃_w^l of the model's contact-line treatment, ``[N, P]`` (zero on fluid rows): the one-hot
     `image_phase` ("image"), `smooth_image_colour` ("smooth_image"), or zero ("none": wall
-    particles count in no fluid–fluid colour and carry no fluid–fluid stress)."""
+    particles count in no fluid–fluid colour and carry no fluid–fluid stress). With
+    ``model.wall_average == "mirror"`` the smooth image colour is the mean colour around the
+    mirror point instead, ``wall.average`` of the one-hot phases (``wall``: the model's
+    `walls.wall_neighbours`); the paper's image phase stays the wall particle's own nearest
+    fluid neighbour."""
     P = model.n_phases
     radius = model.cutoff + 0.5 * model.skin * model.dx
     if model.contact_line == "image":
         image = image_phase(pairs, particles, radius)
         return jax.nn.one_hot(jnp.where(particles.is_wall, image, NO_IMAGE), P, dtype=dtype)
+    if model.contact_line == "smooth_image" and model.wall_average == "mirror":
+        colour = jax.nn.one_hot(particles.phase, P, dtype=dtype)  # walls (phase P): 0
+        return jnp.zeros((particles.n, P), dtype).at[particles.wall_ids].set(wall.average(colour))
     if model.contact_line == "smooth_image":
         return smooth_image_colour(pairs, particles, radius, P, model.dim).astype(dtype)
     return jnp.zeros((particles.n, P), dtype)

@@ -38,16 +38,18 @@ def viscous_pair_force(pairs: Pairs, velocity, volume, eta, is_wall):
     return coef[..., None] * v_ij
 
 
-def particle_surface_stress(pairs: Pairs, volume, image, particles: Particles, params: Params, model: Model):
+def particle_surface_stress(pairs: Pairs, volume, image, particles: Particles, params: Params, model: Model,
+                            wall=None):
     """Π_i of every particle, ``[N, d, d]`` (METHOD.md §5, §7.2): the fluid–fluid and fluid–wall
     CSS stresses of the model's contact-line treatment and wall-stress variant, for the walls'
-    image colour ``image`` (`contact_line.image_colour`)."""
+    image colour ``image`` (`contact_line.image_colour`) and, with walls, their
+    `walls.wall_neighbours` ``wall``."""
     colour = contact_line.colour_channels(particles, image, model)
     grads = surface.colour_gradient(pairs, volume, colour)
     coefficients = contact_line.stress_coefficients(particles, image, params, model)
     stress = surface.surface_stress(grads, coefficients, eps=1e-8 / model.h)
     if model.walls and model.wall_stress == "S":
-        stress = stress + walls.mirrored_wall_stress(pairs, stress, particles)
+        stress = stress + walls.mirrored_wall_stress(wall, stress, particles)
     return stress
 
 
@@ -71,18 +73,20 @@ def acceleration(position, velocity, nbrs, particles: Particles, params: Params,
     rho = density.density_summation(sigma_n, particles)
     pressure = density.tait_pressure(rho, density.phase_reference_density(particles, params), params, model)
     v_eff = velocity
+    wall = None
     if model.walls:
-        pressure = walls.wall_pressure(pairs, pressure, rho, particles, params, model.gravity)
+        wall = walls.wall_neighbours(pairs, particles, model)
+        pressure = walls.wall_pressure(wall, pressure, rho, particles, params, model.gravity)
         if model.no_slip:
-            v_eff = walls.wall_velocity(pairs, velocity, particles)
+            v_eff = walls.wall_velocity(wall, velocity, particles)
 
     eye = jnp.eye(model.dim, dtype=position.dtype)
     surface_stress = None
     if model.surface_tension:
-        image = contact_line.image_colour(pairs, particles, model, volume.dtype)
-        surface_stress = particle_surface_stress(pairs, volume, image, particles, params, model)
+        image = contact_line.image_colour(pairs, particles, model, volume.dtype, wall)
+        surface_stress = particle_surface_stress(pairs, volume, image, particles, params, model, wall)
     if surface_stress is not None and model.walls and model.wall_pressure == "traction":
-        pressure = walls.traction_wall_pressure(pairs, pressure, surface_stress, particles)
+        pressure = walls.traction_wall_pressure(wall, pressure, surface_stress, particles)
     stress = -pressure[:, None, None] * eye
     if surface_stress is not None:
         stress = stress + surface_stress

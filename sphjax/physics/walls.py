@@ -10,38 +10,103 @@ ghost velocity extrapolated from its fluid neighbours f (sums over fluid only):
 
 A wall particle without fluid neighbours gets p_w = χ and ṽ_w = 0. With a surface stress the
 pressure is then corrected so that the normal traction, not the pressure alone, is continuous
-(`traction_wall_pressure`; Model.wall_pressure = "traction", the default). Every sum runs over the
-wall particles' rows of the pair list only (``particles.wall_ids``), and the results are
-written into the wall entries of the per-particle arrays.
+(`traction_wall_pressure`; Model.wall_pressure = "traction", the default).
+
+The weights W_wf are those of `wall_neighbours`, one set for every wall average (pressure,
+velocity, mirrored stress, image colour). ``Model.wall_average = "shepard"`` (the default) takes
+the kernel W(|x_w − x_f|, h) itself. ``"mirror"`` moves the weights to the wall particle's mirror
+point x_m = x_w + 2 d_w n_w (d_w its depth below the wall surface, n_w the normal into the
+fluid; the scene builder supplies 2 d_w n_w as ``particles.wall_mirror``) with a narrower kernel,
+W(|x_m − x_f|, h_m), h_m = `MIRROR_H` Δx: each wall particle then carries the fluid's fields at
+the point it mirrors, not a copy blurred along the wall over its 3h disc, and the wall's colour,
+stress and pressure are blurred alike (experiments/README.md, "The mirror point"). Its limits:
+the mean sees only the fluid the pair list holds for every wall particle, that within
+cutoff + skin/2 (3.25 Δx at h = Δx) of the wall particle itself. So the second wall row sees
+the lower part of its mirror disc (out to 3.25 Δx, its mirror point being 3 Δx away), and the
+third row, 5 Δx from its mirror point, none (it keeps p_w = χ, ṽ_w = 0 and no stress; it is
+out of reach of fluid above y = Δx/2). The first row's disc reaches into the wall, where there
+is no fluid: its mean lies 0.0145 Δx above the mirror point.
+
+Every sum runs over the wall particles' rows of the pair list only (``particles.wall_ids``),
+and the results are written into the wall entries of the per-particle arrays.
 """
 from __future__ import annotations
 
+import dataclasses
+
+import jax
 import jax.numpy as jnp
 
-from ..model import Params, Particles
+from ..kernels import quintic_w
+from ..model import Model, Params, Particles
 from ..neighbours import Pairs
 
-
-def _fluid_weights(wall_pairs: Pairs, particles: Particles):
-    """W_wf restricted to fluid neighbours, and Σ_W (guarded against 0), on wall rows."""
-    w = wall_pairs.w * ~wall_pairs.gather(particles.is_wall)
-    total = wall_pairs.sum(w)
-    return w, total, total > 0
+MIRROR_H = 0.5  # h_m / Δx of the mirror-point weights ("mirror"); 0.75 and 1 were noisier at 90°
 
 
-def wall_pressure(pairs: Pairs, pressure, density, particles: Particles, params: Params, gravity: bool):
-    """Extrapolated wall pressure p_w (Adami 2012 eq. 27); fluid entries are returned unchanged."""
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass(frozen=True)
+class WallNeighbours:
+    """The wall particles' rows of the pair list and the weights of every wall average:
+    ``rows`` (`Pairs` of the wall rows), ``w[N_w, K]`` (zero for wall neighbours), ``total[N_w]``
+    = Σ_f w, and ``normal[N_w, d]``, the unit normal into the fluid (zero without fluid in reach)."""
+
+    rows: Pairs
+    w: jax.Array
+    total: jax.Array
+    normal: jax.Array
+
+    @property
+    def has_fluid(self):
+        return self.total > 0
+
+    def average(self, values, empty=0.0):
+        """Σ_f a_f w_wf / Σ_f w_wf of per-particle ``values[N, ...]`` at each wall particle,
+        ``[N_w, ...]``; ``empty`` where no fluid is in reach."""
+        extra = (1,) * (values.ndim - 1)
+        num = self.rows.sum(self.w.reshape(self.w.shape + extra) * self.rows.gather(values))
+        present = self.has_fluid.reshape(self.total.shape + extra)
+        return jnp.where(present, num / jnp.where(present, self.total.reshape(present.shape), 1.0), empty)
+
+
+def wall_neighbours(pairs: Pairs, particles: Particles, model: Model) -> WallNeighbours:
+    """The weights of the model's `Model.wall_average` (module docstring) on the wall rows.
+
+    "shepard": w_wf = W(|x_w − x_f|, h) and n_w ∝ Σ_f ∇_w W_wf (the gradient points from w
+    towards its fluid neighbours). "mirror": w_wf = W(|x_w + m_w − x_f|, h_m) for fluid within
+    cutoff + skin/2 of w, m_w = ``particles.wall_mirror``, and n_w = m_w/|m_w|."""
     rows = pairs.rows(particles.wall_ids)
-    w, total, has_fluid = _fluid_weights(rows, particles)
-    num = rows.sum(w * rows.gather(pressure))
+    fluid = ~rows.gather(particles.is_wall)
+    if model.wall_average == "mirror":
+        # the pairs the list holds at every step: walls are fixed and the list is rebuilt before
+        # any particle moves skin/2, so every pair within cutoff + skin/2 is listed
+        reach = rows.listed & (rows.r < model.cutoff + 0.5 * model.skin * model.dx)
+        mirror = particles.wall_mirror.astype(rows.x_ij.dtype)
+        r_m = jnp.sqrt(jnp.sum((rows.x_ij + mirror[:, None, :]) ** 2, axis=-1))  # x_ij = x_w − x_f
+        w = jnp.where(fluid & reach, quintic_w(r_m, MIRROR_H * model.dx, model.dim), 0.0)
+        total = rows.sum(w)
+        g = jnp.where((total > 0)[:, None], mirror, 0.0)
+    else:
+        fluid = fluid & rows.mask
+        w = jnp.where(fluid, rows.w, 0.0)
+        total = rows.sum(w)
+        g = rows.sum(jnp.where(fluid[..., None], rows.grad_w(), 0.0))
+    norm2 = jnp.sum(g**2, axis=-1, keepdims=True)
+    present = norm2 > 0
+    normal = jnp.where(present, g / jnp.sqrt(jnp.where(present, norm2, 1.0)), 0.0)
+    return WallNeighbours(rows=rows, w=w, total=total, normal=normal)
+
+
+def wall_pressure(wall: WallNeighbours, pressure, density, particles: Particles, params: Params, gravity: bool):
+    """Extrapolated wall pressure p_w (Adami 2012 eq. 27); fluid entries are returned unchanged."""
+    p_w = wall.average(pressure, empty=params.chi)
     if gravity:
-        rho_x = rows.sum((w * rows.gather(density))[..., None] * rows.x_ij)
-        num = num + rho_x @ params.gravity
-    p_w = jnp.where(has_fluid, num / jnp.where(has_fluid, total, 1.0), params.chi)
+        rho_x = wall.rows.sum((wall.w * wall.rows.gather(density))[..., None] * wall.rows.x_ij)
+        p_w = p_w + (rho_x @ params.gravity) / jnp.where(wall.has_fluid, wall.total, 1.0)
     return pressure.at[particles.wall_ids].set(p_w)
 
 
-def traction_wall_pressure(pairs: Pairs, pressure, surface_stress, particles: Particles):
+def traction_wall_pressure(wall: WallNeighbours, pressure, surface_stress, particles: Particles):
     """Wall pressure that makes the normal traction −p + Π_nn continuous across the wall,
 
         p_w ← p_w + Π_w,nn − Σ_f Π_f,nn W_wf / Σ_f W_wf ,   Π_nn = n_w · Π · n_w ,
@@ -57,42 +122,21 @@ def traction_wall_pressure(pairs: Pairs, pressure, surface_stress, particles: Pa
     tensions act too strongly on the contact line (cos θ ≈ 1.2 (σ²ʷ − σ¹ʷ)/σ¹², measured). The
     same balance with the full stress, ∇·(−p I + Π) = ρ(g − a) along n_w, gives the correction
     above; on a flat wall each half of the layer then carries σ/2 (experiments/README.md).
+    For wall stress S the wall's own Π_nn is the mirrored average's, so the correction vanishes.
     Walls without fluid in reach (zero normal) are unchanged."""
-    n = wall_normal(pairs, particles)
+    n = wall.normal
     nn = n[:, :, None] * n[:, None, :]
     own = jnp.sum(surface_stress[particles.wall_ids] * nn, axis=(1, 2))
-    fluid = jnp.sum(fluid_average(pairs, surface_stress, particles) * nn, axis=(1, 2))
+    fluid = jnp.sum(wall.average(surface_stress) * nn, axis=(1, 2))
     return pressure.at[particles.wall_ids].add(own - fluid)
 
 
-def fluid_average(pairs: Pairs, values, particles: Particles):
-    """Shepard average over fluid neighbours, Σ_f a_f W_wf / Σ_f W_wf (0 without fluid in reach),
-    of per-particle ``values[N, ...]`` at each wall particle: ``[N_w, ...]``."""
-    rows = pairs.rows(particles.wall_ids)
-    w, total, has_fluid = _fluid_weights(rows, particles)
-    extra = (1,) * (values.ndim - 1)
-    num = rows.sum(w.reshape(w.shape + extra) * rows.gather(values))
-    return jnp.where(has_fluid.reshape(has_fluid.shape + extra),
-                     num / jnp.where(has_fluid, total, 1.0).reshape(total.shape + extra), 0.0)
-
-
-def wall_velocity(pairs: Pairs, velocity, particles: Particles):
+def wall_velocity(wall: WallNeighbours, velocity, particles: Particles):
     """Ghost velocity of wall particles for the no-slip viscous term: −ṽ_w (eq. 22–23)."""
-    return velocity.at[particles.wall_ids].set(-fluid_average(pairs, velocity, particles))
+    return velocity.at[particles.wall_ids].set(-wall.average(velocity))
 
 
-def wall_normal(pairs: Pairs, particles: Particles):
-    """Unit normal of each wall particle ``[N_w, d]`` pointing into the fluid: n_w ∝ Σ_f ∇_w W_wf
-    (the gradient points from w towards its fluid neighbours); zero without fluid in reach."""
-    rows = pairs.rows(particles.wall_ids)
-    w_fluid = ~rows.gather(particles.is_wall)
-    g = rows.sum(jnp.where(w_fluid[..., None], rows.grad_w(), 0.0))
-    norm2 = jnp.sum(g**2, axis=-1, keepdims=True)
-    present = norm2 > 0
-    return jnp.where(present, g / jnp.sqrt(jnp.where(present, norm2, 1.0)), 0.0)
-
-
-def mirrored_wall_stress(pairs: Pairs, stress, particles: Particles):
+def mirrored_wall_stress(wall: WallNeighbours, stress, particles: Particles):
     """Symmetry condition for a stress at the wall (wall-stress variant "S"), zero on fluid:
 
         Π_w = R Π̃_w R,   R = I − 2 n_w n_w,   Π̃_w = Σ_f Π_f W_wf / Σ_f W_wf
@@ -103,7 +147,7 @@ def mirrored_wall_stress(pairs: Pairs, stress, particles: Particles):
     extrapolation, without the reflection, cancels the interface's pull on the contact line:
     120° drops then go to 139–163°).
     """
-    mirrored = reflected_in_wall(fluid_average(pairs, stress, particles), wall_normal(pairs, particles))
+    mirrored = reflected_in_wall(wall.average(stress), wall.normal)
     return jnp.zeros_like(stress).at[particles.wall_ids].set(mirrored)
 
 

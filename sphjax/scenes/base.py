@@ -73,7 +73,7 @@ def assemble(*, name: str, kwargs: dict, position, phase, is_wall, domain: Domai
              chi_factor: float = 4.0, chi: float | None = None, sound_speed: float | None = None,
              dt: float | None = None, dt_factor: float = 1.0, dtype: str = "float64",
              contact_line: str = "none", wall_stress: str = "S", wall_pressure: str = "traction",
-             no_slip: bool = True,
+             wall_average: str = "shepard", wall_mirror=None, no_slip: bool = True,
              info: dict | None = None, allow_unstable_dt: bool | None = None) -> Scene:
     """Build a `Scene` from particles and physical data, choosing c, p0, χ and Δt by the
     documented rules (`sphjax.scales`, `sphjax.integrate.time_step_limits`) unless given.
@@ -81,7 +81,9 @@ def assemble(*, name: str, kwargs: dict, position, phase, is_wall, domain: Domai
     Validates what every scene is made of (ValueError / TypeError naming the parameter):
     positive dx, h_factor, densities, viscosities, δ, dt, dt_factor, sound speed; χ >= 0; σ >= 0
     (each entry named, e.g. sigma_12); every fluid phase non-empty; all particles inside the box
-    and no two closer than dx/2 (`validation.check_positions`, O(N log N)); and dt not above the
+    and no two closer than dx/2 (`validation.check_positions`, O(N log N)); ``wall_mirror``
+    (``[N_w, d]``, each wall particle's vector to its mirror point, `Particles`) given and nonzero
+    for wall_average="mirror"; and dt not above the
     stable time step ``info["dt_stable"]`` (the smallest of the criteria) unless
     ``allow_unstable_dt=True`` (None: taken from the builder's ``kwargs``, default False).
 
@@ -148,12 +150,16 @@ def assemble(*, name: str, kwargs: dict, position, phase, is_wall, domain: Domai
     mass = rho_of * dx**dim
     model = Model(dim=dim, n_phases=P, dx=dx, h=h, domain=domain, walls=bool(is_wall.any()),
                   gravity=g_mag > 0, surface_tension=sigma_max > 0, contact_line=contact_line,
-                  wall_stress=wall_stress, wall_pressure=wall_pressure, no_slip=no_slip, dtype=dtype)
+                  wall_stress=wall_stress, wall_pressure=wall_pressure, wall_average=wall_average,
+                  no_slip=no_slip, dtype=dtype)
     n = len(phase)
     state = State(position=jnp.asarray(position, ftype), velocity=jnp.zeros((n, dim), ftype),
                   acceleration=jnp.zeros((n, dim), ftype), density=jnp.asarray(rho_of, ftype),
                   pressure=jnp.full((n,), chi, ftype), time=jnp.zeros((), ftype))
-    particles = Particles.of(phase=phase, mass=jnp.asarray(mass, ftype), is_wall=is_wall)
+    if wall_mirror is not None:
+        wall_mirror = np.asarray(_as_floats("wall_mirror", wall_mirror))
+    validation.check_wall_mirror(wall_mirror, int(is_wall.sum()), dim, wall_average)
+    particles = Particles.of(phase=phase, mass=jnp.asarray(mass, ftype), is_wall=is_wall, wall_mirror=wall_mirror)
     params = Params(sigma=jnp.asarray(sigma, ftype), rho0=jnp.asarray(rho0, ftype), eta=jnp.asarray(eta, ftype),
                     p0=jnp.asarray(p0, ftype), chi=jnp.asarray(chi, ftype), gravity=jnp.asarray(g, ftype),
                     dt=jnp.asarray(dt, ftype))

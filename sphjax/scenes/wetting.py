@@ -32,8 +32,8 @@ START_SHAPES = ("rectangle", "tall", "flat")
 # Keywords shared by the two drop builders (values are the sessile-drop defaults).
 _DROP_COMMON = dict(sigma_12=1.0, sigma_1w=0.0, sigma_2w=0.0, dx=1 / 30, h_factor=1.0,
                     rho_drop=1.0, rho_ambient=1.0, eta_drop=0.1, eta_ambient=0.1,
-                    contact_line="smooth_image", wall_stress="S", wall_pressure="traction", no_slip=True,
-                    dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0, sound_speed=None, delta=0.01)
+                    contact_line="smooth_image", wall_stress="S", wall_pressure="traction",
+                    wall_average="shepard", no_slip=True, dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0, sound_speed=None, delta=0.01)
 
 
 # ----------------------------------------------------------------------------- geometry helpers
@@ -72,6 +72,13 @@ def _channel(box_width: float, box_height: float, dx: float, h_factor: float):
     margin = 3.0 * h_factor * dx
     domain = Domain((0.0, -rows * dx - margin), (nx * dx, ny * dx + rows * dx + margin), (True, False))
     return fluid, np.concatenate([bottom, top]), domain, rows
+
+
+def channel_wall_mirror(walls, lid_y: float):
+    """2 d_w n_w of each wall particle of `_channel` (``Particles.wall_mirror``): the vector to
+    its mirror image in the surface of its own wall, y = 0 below the fluid, y = ``lid_y`` above."""
+    y = walls[:, 1]
+    return np.stack([np.zeros_like(y), np.where(y < 0, -2.0 * y, 2.0 * (lid_y - y))], axis=-1)
 
 
 def _validate_sigmas(builder: str, sigma_12: float, sigma_1w: float, sigma_2w: float) -> float:
@@ -116,6 +123,7 @@ def _assemble_drop(name: str, kwargs: dict, kw: dict, fluid, walls, domain, in_d
         height=height, delta=kw["delta"], chi_factor=kw["chi_factor"], chi=kw["chi"],
         sound_speed=kw["sound_speed"], dt=kw["dt"], dt_factor=kw["dt_factor"], dtype=kw["dtype"],
         contact_line=kw["contact_line"], wall_stress=kw["wall_stress"], wall_pressure=kw["wall_pressure"],
+        wall_average=kw["wall_average"], wall_mirror=channel_wall_mirror(walls, info["lid_y"]),
         no_slip=kw["no_slip"], info=info)
 
 
@@ -178,6 +186,9 @@ def sessile_drop(**kwargs):
                               (METHOD.md §7.2), "C" or "S" (`Model.wall_stress`);
       wall_pressure="traction"  or "adami" (`Model.wall_pressure`: whether the wall pressure
                               makes the normal traction continuous, with the surface stress);
+      wall_average="shepard"  or "mirror" (`Model.wall_average`: the walls' pressure, velocity,
+                              stress and colour from the fluid around each wall particle's
+                              mirror point in the wall surface);
       no_slip=True            no-slip (True) or free-slip walls;
       dtype="float64", dt=None (from the criteria), dt_factor=1.0, chi=None, chi_factor=4.0,
       sound_speed=None, delta=0.01 (admissible density variation for the sound speed).
@@ -245,7 +256,7 @@ def spreading_drop(**kwargs):
       rho_drop=1.0, rho_ambient=0.1   (rho_drop > rho_ambient is required when eotvos > 0);
       sigma_12=1.0, sigma_1w=1.0, sigma_2w=1.0   (θ = 90°, as in the paper);
       dx=1/30, h_factor=1.0, eta_drop=0.1, eta_ambient=0.1, contact_line="smooth_image", wall_stress="S",
-      wall_pressure="traction", no_slip=True, dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0,
+      wall_pressure="traction", wall_average="shepard", no_slip=True, dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0,
       sound_speed=None, delta=0.01 — as in `sessile_drop`.
 
     The hydrostatic criteria (sound speed, χ) use the height box_height.
@@ -339,8 +350,9 @@ def hydrostatic_column(**kwargs):
       box_width=0.5    periodic width (a whole number of dx, > 6 h);
       g=1.0            gravity (0, −g) (>= 0);
       rho=1.0, eta=0.1 density and viscosity of the single phase;
-      dx=1/20, h_factor=1.0, no_slip=True, dtype="float64", dt=None, dt_factor=1.0,
-      chi=None (rule: ρ g H), chi_factor=4.0, sound_speed=None, delta=0.01;
+      dx=1/20, h_factor=1.0, no_slip=True, wall_average="shepard" (or "mirror", `Model.wall_average`),
+      dtype="float64", dt=None, dt_factor=1.0, chi=None (rule: ρ g H), chi_factor=4.0, sound_speed=None,
+      delta=0.01;
       start="hydrostatic"   fluid rows placed at the heights of the hydrostatic balance of the Tait
                             EOS (`_hydrostatic_profile`, density varying by ≈ ρgH/(γ p0) ≈ δ over
                             the column), wall particles on the lattice with the pressure of the
@@ -359,7 +371,7 @@ def hydrostatic_column(**kwargs):
     start uses), "t_end" (1.0).
     """
     allowed = dict(depth=1.0, box_width=0.5, g=1.0, rho=1.0, eta=0.1, dx=1 / 20, h_factor=1.0, no_slip=True,
-                   dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0, sound_speed=None,
+                   wall_average="shepard", dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0, sound_speed=None,
                    delta=0.01, start="hydrostatic")
     check_kwargs("hydrostatic_column", kwargs, allowed)
     kw = dict(allowed, **kwargs)
@@ -381,7 +393,8 @@ def hydrostatic_column(**kwargs):
         dx=dx, h_factor=kw["h_factor"], rho0=[kw["rho"]], eta=[kw["eta"]], sigma=sigma_matrix(1, True),
         gravity=(0.0, -g), length=depth, height=depth, delta=kw["delta"], chi_factor=kw["chi_factor"],
         chi=kw["chi"], sound_speed=kw["sound_speed"], dt=kw["dt"], dt_factor=kw["dt_factor"], dtype=kw["dtype"],
-        no_slip=kw["no_slip"])
+        no_slip=kw["no_slip"], wall_average=kw["wall_average"],
+        wall_mirror=channel_wall_mirror(walls, _cells("depth", depth, dx) * dx))
     rho0, p0, chi = kw["rho"], float(scene.params.p0), float(scene.params.chi)
     gamma = scene.model.gamma
     n_rows = _cells("depth", depth, dx)

@@ -1,0 +1,132 @@
+"""Wall averages from the mirror point (`Model.wall_average = "mirror"`, `walls.wall_neighbours`)."""
+from __future__ import annotations
+
+import importlib
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import sphjax
+from sphjax.model import Domain
+from sphjax.neighbours import NeighbourSearch, pair_geometry
+from sphjax.physics import walls
+from sphjax.scenes.base import assemble, lattice, sigma_matrix
+from sphjax.scenes.wetting import sessile_drop
+from sphjax.simulate import prepare
+
+
+def _at_rest(scene):
+    x = scene.state.position
+    return pair_geometry(x, NeighbourSearch(scene.model).allocate(x), scene.model)
+
+
+def test_channel_mirror_points_are_the_wall_particles_reflected_in_their_wall():
+    s = sessile_drop(dx=1 / 20, wall_average="mirror")
+    x = np.asarray(s.state.position)[np.asarray(s.particles.wall_ids)]
+    image = x + np.asarray(s.particles.wall_mirror)
+    lid = s.info["lid_y"]
+    below = x[:, 1] < 0
+    assert np.allclose(image[:, 0], x[:, 0])
+    assert np.allclose(image[below, 1], -x[below, 1])  # reflected in y = 0
+    assert np.allclose(image[~below, 1], 2 * lid - x[~below, 1])  # reflected in y = lid
+    assert np.all((image[:, 1] > 0) & (image[:, 1] < lid))
+
+
+@pytest.mark.parametrize("wall_average", ["shepard", "mirror"])
+def test_wall_rows_take_the_fluid_field_at_their_mirror_points(wall_average):
+    """Fields y and x² on the fluid lattice, averaged into the first two wall rows (away from
+    the periodic seam, where x² jumps). The mirror mean of y is the height of the mirror point,
+    up to 0.0145 Δx: the first row's disc reaches into the wall, the second's is cut at the
+    list's reach, 3.25 Δx, and either loses the neighbour row on one side (weight 1.5 % of the
+    centre at h_m = Δx/2). Its spread along the wall, (⟨x²⟩ − x_w²)^½, is 0.17 Δx. The Shepard
+    means spread over 0.59–0.68 Δx, and the second row's field is that of the first fluid row,
+    a whole Δx below its mirror point: the wall's fields blurred along and across the wall."""
+    s = sessile_drop(dx=1 / 20, wall_average=wall_average)
+    dx = s.model.dx
+    wall = walls.wall_neighbours(_at_rest(s), s.particles, s.model)
+    x = np.asarray(s.state.position)
+    ids = np.asarray(s.particles.wall_ids)
+    away_from_seam = np.abs(x[ids, 0] - s.info["centre_x"]) < 0.5
+    height = np.asarray(wall.average(jnp.asarray(x[:, 1])))
+    spread = np.sqrt(np.asarray(wall.average(jnp.asarray(x[:, 0] ** 2))) - x[ids, 0] ** 2)
+    for depth, mirror_offset in ((0.5, 0.0145), (1.5, -0.0145)):
+        row = away_from_seam & np.isclose(x[ids, 1], -depth * dx)
+        offset = (height[row] - depth * dx) / dx
+        if wall_average == "mirror":
+            assert np.allclose(offset, mirror_offset, atol=1e-3)
+            assert np.allclose(spread[row], 0.170 * dx, rtol=0.01)
+        else:
+            assert np.all(spread[row] > 0.55 * dx)
+    if wall_average == "mirror":
+        normal, y = np.asarray(wall.normal), x[ids, 1]
+        assert np.allclose(normal[(y < 0) & (y > -2 * dx)], [0.0, 1.0])
+        assert np.allclose(normal[y < -2 * dx], 0.0)  # the third row: no fluid in reach
+    else:
+        second = away_from_seam & np.isclose(x[ids, 1], -1.5 * dx)
+        assert np.allclose(height[second], 0.5 * dx)
+
+
+@pytest.mark.parametrize("wall_average, limit", [("shepard", None), ("mirror", 0.02)])
+def test_the_flat_90_degree_slab_is_in_balance_at_the_wall(wall_average, limit):
+    """Phase 1 filling |x − centre| < ½ from the wall to the lid: flat interfaces meeting both
+    walls at 90°, an exact equilibrium. In the bulk the slab is uniform in y, so a first-row
+    particle's acceleration minus that of the mid-height particle of its column is the force the
+    wall treatment adds at the contact line. With the mirror point it is below 2 % of the
+    interface layer's own normal force (measured 1.3 %); with Shepard averages, which blur the
+    interface's stress and colour along the wall, 18 % (experiments/README.md)."""
+    scene = sessile_drop(dx=1 / 20, wall_average=wall_average)
+    x = np.asarray(scene.state.position)
+    fluid = ~np.asarray(scene.particles.is_wall)
+    phase = np.where(fluid, np.where(np.abs(x[:, 0] - scene.info["centre_x"]) < 0.5, 0, 1), 2)
+    scene = scene.replace(particles=scene.particles.replace(phase=jnp.asarray(phase, jnp.int32)),
+                          info=dict(scene.info, observables={}))
+    state, _ = prepare(scene)
+    acc = np.asarray(state.acceleration)
+    row = np.round(x[:, 1] / scene.model.dx - 0.5).astype(int)
+    col = np.round(x[:, 0] / scene.model.dx - 0.5).astype(int)
+    mid = (row[fluid].max() + 1) // 2
+    bulk = {c: acc[fluid & (row == mid) & (col == c)][0] for c in np.unique(col[fluid])}
+    first = np.flatnonzero(fluid & (row == 0))
+    deviation = max(np.abs(acc[i] - bulk[col[i]]).max() for i in first)
+    interface = np.abs(acc[fluid & (row == mid)]).max()
+    assert interface > 10.0  # the interface layer does carry its normal force
+    if limit is None:
+        assert deviation > 0.1 * interface
+    else:
+        assert deviation < limit * interface
+
+
+def test_mirror_average_needs_the_wall_mirror():
+    dx = 0.1
+    fluid = lattice((0.0, 0.0), (1.0, 0.5), dx)
+    wall = lattice((0.0, -0.3), (1.0, 0.0), dx)
+    position = np.concatenate([fluid, wall])
+    is_wall = np.arange(len(position)) >= len(fluid)
+    kw = dict(name="plate", kwargs={}, position=position, phase=np.where(is_wall, 1, 0), is_wall=is_wall,
+              domain=Domain((0.0, -0.6), (1.0, 0.8), (True, False)), dx=dx, h_factor=1.0, rho0=[1.0],
+              eta=[0.1], sigma=sigma_matrix(1, True), gravity=(0.0, -1.0), length=0.5, height=0.5)
+    assert assemble(**kw).model.wall_average == "shepard"
+    with pytest.raises(ValueError, match="wall_average='mirror' needs particles.wall_mirror"):
+        assemble(**kw, wall_average="mirror")
+    with pytest.raises(ValueError, match=r"wall_mirror must have shape \[30, 2\]"):
+        assemble(**kw, wall_average="mirror", wall_mirror=np.ones((30, 1)))
+    with pytest.raises(ValueError, match="wall_mirror must be finite and nonzero"):
+        assemble(**kw, wall_average="mirror", wall_mirror=np.zeros((30, 2)))
+    mirror = np.stack([np.zeros(30), -2.0 * wall[:, 1]], -1)
+    assert assemble(**kw, wall_average="mirror", wall_mirror=mirror).model.wall_average == "mirror"
+    with pytest.raises(ValueError, match="wall_average must be one of"):
+        sphjax.scenes.sessile_drop(wall_average="ghost")
+
+
+def test_the_mirror_average_is_differentiable():
+    """d(contact angle)/d(wall tensions) through a short window with the mirror-point weights
+    (smooth in the positions): forward-mode autodiff equals central differences."""
+    sens = importlib.import_module("sphjax.sensitivity")  # the module, not the function of that name
+    scene = sessile_drop(dx=1 / 15, sigma_1w=0.5, sigma_2w=0.5, wall_average="mirror")
+    angle, grads = sens.sensitivity(scene, 0.1, method="window", window=0.1, mode="forward")
+    angle_d, grads_d = sens.finite_difference(scene, 0.1, method="window", window=0.1, step=1e-6)
+    assert angle == pytest.approx(angle_d, rel=1e-12)
+    for name in ("sigma_1w", "sigma_2w"):
+        assert abs(grads[name]) > 1e-3
+        assert grads[name] == pytest.approx(grads_d[name], rel=1e-4, abs=1e-6)
