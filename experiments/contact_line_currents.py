@@ -34,6 +34,7 @@ from _machine import machine_info, write_results
 
 HERE = pathlib.Path(__file__).parent
 DX = 1 / 20
+SHEPARD = {"wall_average": "shepard"}  # the cases this script studies; sessile_drop's default is now "mirror"
 DROP_CASES = {"S": {}, "S, dt/2": {"dt_factor": 0.5}, "S, eta x3": {"eta_drop": 0.3, "eta_ambient": 0.3},
               "S, free slip": {"no_slip": False}, "C": {"wall_stress": "C"}, "none": {"contact_line": "none"}}
 SLAB_CASES = {"S": {}, "C": {"wall_stress": "C"}, "none": {"contact_line": "none"}}
@@ -42,7 +43,7 @@ SLAB_CASES = {"S": {}, "C": {"wall_stress": "C"}, "none": {"contact_line": "none
 def slab(**kw):
     """`sessile_drop`'s channel with phase 1 in |x − centre_x| < 1/2, wall to lid (equal
     densities, so the masses are those of the drop scene). No shape observables: a slab has no cap."""
-    scene = sphjax.scenes.sessile_drop(dx=DX, **kw)
+    scene = sphjax.scenes.sessile_drop(dx=DX, **{**SHEPARD, **kw})
     x = np.asarray(scene.state.position)
     fluid = ~np.asarray(scene.particles.is_wall)
     in_slab = np.abs(x[:, 0] - scene.info["centre_x"]) < 0.5
@@ -130,7 +131,7 @@ def main():
         print(f"slab {name:14s} KE late {res['ke_late_mean']:.2e} (max {res['ke_late_max']:.2e}), {res['wall_s']:.0f} s",
               flush=True)
     for name, kw in DROP_CASES.items():
-        out["drop"][name] = res = run(sphjax.scenes.sessile_drop(dx=DX, **kw), args.drop_t_end, 5.0 / 8.0 * args.drop_t_end)
+        out["drop"][name] = res = run(sphjax.scenes.sessile_drop(dx=DX, **SHEPARD, **kw), args.drop_t_end, 5.0 / 8.0 * args.drop_t_end)
         print(f"drop {name:14s} KE late {res['ke_late_mean']:.2e} (max {res['ke_late_max']:.2e}), angle "
               f"{res['angle_late_mean']:.2f}° ± {res['angle_late_std']:.2f}, {res['wall_s']:.0f} s", flush=True)
     write_results(HERE / "results" / "contact_line_currents.json", out)

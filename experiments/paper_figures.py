@@ -64,9 +64,10 @@ def fig345(args):
     full circle of twice the area in a periodic box: its half is the paper's drop with a symmetry
     plane)."""
     dx = 1.0 / args.dx
-    out, runs = {"dx": dx, "variant": args.variant, **_machine()}, {}
+    out, runs = {"dx": dx, "variant": args.variant, "wall_average": args.wall_average, **_machine()}, {}
     for method, _ in METHODS:
-        scene = sphjax.scenes.sessile_drop(dx=dx, contact_line=method, wall_stress=args.variant, **PAPER_BOX)
+        scene = sphjax.scenes.sessile_drop(dx=dx, contact_line=method, wall_stress=args.variant, **PAPER_BOX,
+                                           wall_average=args.wall_average)
         runs[method], wall = _run(scene, args.t_end)
         out[method] = {"wall_time_s": wall, "n_particles": scene.particles.n}
     area = runs["image"].scene.info["area"]
@@ -106,11 +107,12 @@ def fig345(args):
 def fig6(args):
     """Fig. 6: wetting (σ¹ʷ = 0.5, σ²ʷ = 1 → 60°) and non-wetting (1, 0.5 → 120°) drops."""
     dx = 1.0 / args.dx
-    out = {"dx": dx, "variant": args.variant, "contact_line": args.contact_line, **_machine(), "cases": []}
+    out = {"dx": dx, "variant": args.variant, "contact_line": args.contact_line, "wall_average": args.wall_average,
+           **_machine(), "cases": []}
     fig = Figure(figsize=(12, 4.2))
     for ax, (s1w, s2w) in zip(fig.subplots(1, 2), ((0.5, 1.0), (1.0, 0.5))):
         scene = sphjax.scenes.sessile_drop(dx=dx, sigma_1w=s1w, sigma_2w=s2w, wall_stress=args.variant, **PAPER_BOX,
-                                           contact_line=args.contact_line)
+                                           contact_line=args.contact_line, wall_average=args.wall_average)
         r, wall = _run(scene, args.t_end)
         late = r.history["t"] >= 0.75 * r.history["t"][-1]
         young = scene.info["young_angle"]
@@ -252,6 +254,9 @@ def main():
     ap.add_argument("--t-end", type=float, default=None)
     ap.add_argument("--variant", default="S", help="wall-stress variant (the committed Fig. 3–5 used B, "
                     "the same method as C at σʷ = 0; Fig. 7: C and S)")
+    ap.add_argument("--wall-average", default="shepard", choices=["shepard", "mirror"],
+                    help="fig345/fig6: Model.wall_average (the committed figures: shepard, the paper's "
+                         "extrapolation; sessile_drop's default is mirror)")
     ap.add_argument("--contact-line", default="smooth_image", choices=["smooth_image", "image", "none"],
                     help="fig6/fig7: contact-line treatment")
     ap.add_argument("--eo", type=float, nargs="+", default=[0.001, 0.1, 1.0, 5.0, 20.0])

@@ -7,6 +7,7 @@ quarter of the run. Writes experiments/results/static_angles.json (appending/ove
     python experiments/static_angles.py --dx 20 30 40 --variants B --angles 60 120 --contact-lines smooth_image image
     python experiments/static_angles.py --dx 20 --variants B --angles 60 120 --wall-pressures traction adami
     python experiments/static_angles.py --dx 20 30 --variants S C --angles 120 60 --t-end 30   # equilibria
+    python experiments/static_angles.py --dx 20 30 --variants S --angles 120 60 --t-end 30 --wall-average mirror
     python experiments/static_angles.py --plot      # results/static_angles_long.png from the JSON
 """
 from __future__ import annotations
@@ -31,15 +32,17 @@ def _key(case: dict) -> tuple:
     """What identifies a case in the JSON (cases from before a field existed get its old value)."""
     return (case["angle_young"], case["variant"], case["start"], round(1 / case["dx"]), case["contact_line"],
             case.get("no_slip", True), case.get("chi_factor", 2.0), case.get("wall_pressure", "adami"),
-            round(case["t_end"]), case.get("h_factor", 1.0))  # t = 10 and t = 30 runs are both kept
+            round(case["t_end"]), case.get("h_factor", 1.0),  # t = 10 and t = 30 runs are both kept
+            case.get("wall_average", "shepard"))
 
 
 def run_case(angle: int, variant: str, start: str, dx: float, t_end: float, contact_line: str = "smooth_image",
-             no_slip: bool = True, wall_pressure: str = "traction", h_factor: float = 1.0) -> dict:
+             no_slip: bool = True, wall_pressure: str = "traction", h_factor: float = 1.0,
+             wall_average: str = "shepard") -> dict:
     s1w, s2w = WALL_TENSIONS[angle]
     scene = sphjax.scenes.sessile_drop(sigma_1w=s1w, sigma_2w=s2w, dx=dx, start=start, chi_factor=CHI_FACTOR,
                                        wall_stress=variant, contact_line=contact_line, no_slip=no_slip,
-                                       wall_pressure=wall_pressure, h_factor=h_factor,
+                                       wall_pressure=wall_pressure, h_factor=h_factor, wall_average=wall_average,
                                        box_width=3.0, box_height=1.5)  # room for the tall and flat starts
     started = time.time()
     try:
@@ -54,6 +57,7 @@ def run_case(angle: int, variant: str, start: str, dx: float, t_end: float, cont
     return {
         "angle_young": angle, "variant": variant, "contact_line": contact_line, "start": start,
         "no_slip": no_slip, "chi_factor": CHI_FACTOR, "wall_pressure": wall_pressure, "h_factor": h_factor,
+        "wall_average": wall_average,
         "dx": dx, "t_end": float(h["t"][-1]), "failed": failed,
         "angle": float(np.mean(h["contact_angle"][late])), "angle_std": float(np.std(h["contact_angle"][late])),
         "angle_final": float(h["contact_angle"][-1]), "height": float(np.mean(h["drop_height"][late])),
@@ -77,14 +81,15 @@ def plot_long_runs(data: dict, t_min: float = 25.0):
              and c.get("wall_pressure") == "traction"]
     angles = sorted({c["angle_young"] for c in cases})
     fig, axes = plt.subplots(1, len(angles) + 1, figsize=(4.2 * (len(angles) + 1), 3.6))
-    colours = {"S": "tab:blue", "C": "tab:red", "B": "tab:orange"}
+    colours = {"S": "tab:blue", "C": "tab:red", "B": "tab:orange", "S mirror": "tab:green"}
     pairs = {}
     for c in cases:
         ax = axes[angles.index(c["angle_young"])]
         inv, h = round(1 / c["dx"]), c.get("h_factor", 1.0)
-        kernel = "" if h == 1.0 else f" h={h:g}Δx"
-        ax.plot(c["history"]["t"][1:], c["history"]["angle"][1:], color=colours.get(c["variant"], "k"),
-                ls="--" if kernel else {20: ":", 30: "-."}.get(inv, "-"), lw=1.2,
+        kernel = ("" if h == 1.0 else f" h={h:g}Δx") + (" mirror" if c.get("wall_average") == "mirror" else "")
+        colour = colours.get(c["variant"] + (" mirror" if "mirror" in kernel else ""), "k")
+        ax.plot(c["history"]["t"][1:], c["history"]["angle"][1:], color=colour,
+                ls="--" if "h=" in kernel else {20: ":", 30: "-."}.get(inv, "-"), lw=1.2,
                 label=f"{c['variant']} 1/{inv}{kernel} {c['start']}")
         pairs.setdefault((c["angle_young"], c["variant"], inv, kernel), []).append(c)
     for ax, young in zip(axes, angles):
@@ -97,8 +102,8 @@ def plot_long_runs(data: dict, t_min: float = 25.0):
         if len(both) == 2:
             error = np.mean([c["angle"] for c in both]) - young
             cost = np.mean([c["wall_time_s"] for c in both])
-            ax.scatter(cost, error, color=colours.get(variant, "k"), marker="o" if young > 90 else "s",
-                       facecolors="none" if kernel else None)
+            ax.scatter(cost, error, color=colours.get(variant + (" mirror" if "mirror" in kernel else ""), "k"), marker="o" if young > 90 else "s",
+                       facecolors="none" if "h=" in kernel else None)
             ax.annotate(f"{variant} {young}° 1/{inv}{kernel}", (cost, error), fontsize=7)
     ax.axhspan(-2, 2, color="0.9", zorder=0)  # the 2° goal
     ax.set(xscale="log", xlabel="wall time of one run to t = 30 (s, one core)",
@@ -121,6 +126,8 @@ def main():
                     help="wall-pressure rule (cases from before the traction rule are 'adami')")
     ap.add_argument("--h-factor", type=float, default=1.0, help="h/dx (default 1, the paper's; the Laplace "
                     "jump is 3–5 %% low there, experiments/README.md)")
+    ap.add_argument("--wall-average", default="shepard", choices=["shepard", "mirror"],
+                    help="where the walls' fields are averaged from (Model.wall_average)")
     ap.add_argument("--plot", action="store_true", help="only draw results/static_angles_long.png from the JSON")
     args = ap.parse_args()
     data = json.loads(OUT.read_text()) if OUT.exists() else {"cases": []}
@@ -133,11 +140,11 @@ def main():
                 for start in args.starts:
                     start = OTHER_START[angle] if start == "other" else start
                     case = run_case(angle, variant, start, 1.0 / inv, args.t_end, contact_line, not args.free_slip, rule,
-                                    args.h_factor)
+                                    args.h_factor, args.wall_average)
                     data = json.loads(OUT.read_text()) if OUT.exists() else data  # other runs may have written
                     data["cases"] = [c for c in data["cases"] if _key(c) != _key(case)] + [case]
                     OUT.write_text(json.dumps(data, indent=1))
-                    print(f"1/dx={inv} h/dx={args.h_factor:g} {contact_line}/{variant}/{rule} {'free' if args.free_slip else 'no'}-slip "
+                    print(f"1/dx={inv} h/dx={args.h_factor:g} {args.wall_average} {contact_line}/{variant}/{rule} {'free' if args.free_slip else 'no'}-slip "
                           f"θ_Y={angle} start={start}: "
                           f"θ = {case['angle']:.2f} ± {case['angle_std']:.2f}  KE={case['ke_drop_late']:.2e}  "
                           f"({case['wall_time_s']:.0f} s){'  FAILED' if case['failed'] else ''}", flush=True)

@@ -188,14 +188,15 @@ class Model:
                    fluid's surface stress mirrored in the wall, `walls.mirrored_wall_stress`,
                    with the whole fluid–wall stress on the fluid side). "S" is the default:
                    its equilibrium angles match Young's law (within 2° at Δx = 1/20 in long
-                   runs; C, the paper's continuation of the stress into the wall, keeps the
-                   quietest contact line at 90° but is 8° short at 120°). The evidence is in
-                   experiments/README.md.
-    wall_average   "shepard" (default) or "mirror": where the wall particles' pressure, ghost
-                   velocity, mirrored stress and smooth image colour are averaged from, the
-                   fluid around the wall particle itself or around its mirror point
-                   (`walls.wall_neighbours`; needs ``particles.wall_mirror``). "mirror" keeps
-                   the 90° contact line 13× quieter than "shepard" at Δx = 1/30 (experiments/README.md).
+                   runs; C, the paper's continuation of the stress into the wall, is 8° short
+                   at 120°). The evidence is in experiments/README.md.
+    wall_average   "shepard" (default here; Adami's extrapolation) or "mirror": where the wall
+                   particles' pressure, ghost velocity, mirrored stress and smooth image colour
+                   are averaged from, the fluid around the wall particle itself or around its
+                   mirror point (`walls.wall_neighbours`; needs ``particles.wall_mirror``, which
+                   the channel builders supply; `sessile_drop`'s default). With S, "mirror"
+                   keeps the 90° contact line 1.1·10³× quieter than the original method at
+                   Δx = 1/20 (Shepard: 6×) at the same cost (experiments/README.md).
     wall_pressure  "traction" (default): Adami's extrapolated wall pressure corrected so that the
                    normal traction −p + Π_nn is continuous across the wall when there is a
                    surface stress (`walls.traction_wall_pressure`); "adami": eq. 27 as published

@@ -1,10 +1,12 @@
 """The contact-line condition on short, coarse sessile-drop runs in a 2 × 1 channel.
 
-Fig. 5's quiet contact line belongs to the paper's continuation of the fluid–fluid stress into
-the wall (wall stress C; B and C are the same method at σ¹ʷ = σ²ʷ = 0): at Δx = 1/15, t = 4 the
-drop's kinetic energy with the paper's image phase is ~240× below the original method's, with
-the smooth image colour ~30×. The angles are those of the default wall stress S: 117.7° for
-Young's 120° and 62.7° for 60° at Δx = 1/15, t = 8 (experiments/README.md has the long runs).
+Fig. 5's quiet contact line, with the paper's continuation of the fluid–fluid stress into the
+wall (wall stress C; B and C are the same method at σ¹ʷ = σ²ʷ = 0) and the paper's Shepard wall
+extrapolation: at Δx = 1/15, t = 4 the drop's kinetic energy with the paper's image phase is
+~240× below the original method's, with the smooth image colour ~30×. The defaults (wall stress
+S, whose angles follow Young's law, with the walls' fields from their mirror points) give 185×.
+The angles are those of the defaults: 117.6° for Young's 120° and 64.7° for 60° at Δx = 1/15,
+t = 8 (S with Shepard averages: 117.7° and 62.7°; experiments/README.md has the long runs).
 """
 import numpy as np
 import pytest
@@ -25,8 +27,9 @@ def _late(result, key):
 def ninety_degree_runs():
     runs = {}
     for method in ("none", "image", "smooth_image"):
-        scene = sphjax.scenes.sessile_drop(contact_line=method, wall_stress="C", **COARSE)
+        scene = sphjax.scenes.sessile_drop(contact_line=method, wall_stress="C", wall_average="shepard", **COARSE)
         runs[method] = sphjax.simulate(scene, t_end=4.0, n_records=20)
+    runs["default"] = sphjax.simulate(sphjax.scenes.sessile_drop(**COARSE), t_end=4.0, n_records=20)
     return runs
 
 
@@ -42,19 +45,27 @@ def test_image_phase_removes_the_contact_line_currents(ninety_degree_runs):
     assert ke["none"] / ke["smooth_image"] > 10
 
 
-@pytest.mark.parametrize("method", ["image", "smooth_image"])
+def test_the_defaults_keep_the_contact_line_quiet(ninety_degree_runs):
+    """The defaults, wall stress S with the walls' fields from their mirror points: ~185× below the
+    original method on this short coarse run (wall stress S with Shepard averages: 12×; long runs
+    in experiments/README.md: 1.1·10³× at Δx = 1/20 over t ∈ [5, 8])."""
+    ke = {m: _late(r, "kinetic_energy")[:, 0].mean() for m, r in ninety_degree_runs.items()}
+    assert ke["none"] / ke["default"] > 100
+
+
+@pytest.mark.parametrize("method", ["image", "smooth_image", "default"])
 def test_neutral_wall_keeps_ninety_degrees(ninety_degree_runs, method):
-    """σ¹ʷ = σ²ʷ = 0: both image treatments hold the contact angle near 90° (89.0° and 87.8° on
-    this grid at t = 4; the original method's spurious vortices move it by more)."""
+    """σ¹ʷ = σ²ʷ = 0: the image treatments hold the contact angle near 90° (89.0°, 87.8° and, with
+    the defaults, 91.2° on this grid at t = 4; the original method's spurious vortices move it by
+    more)."""
     angle = _late(ninety_degree_runs[method], "contact_angle").mean()
     assert angle == pytest.approx(90.0, abs=4.0)
 
 
 @pytest.mark.parametrize("sigma_1w, sigma_2w", [(1.0, 0.5), (0.5, 1.0)])
 def test_wetting_and_non_wetting_angles(sigma_1w, sigma_2w):
-    """Young: 120° for (σ¹ʷ, σ²ʷ) = (1, 0.5), 60° for (0.5, 1); measured 117.7° and 62.7° at
-    Δx = 1/15, t = 8 with the default wall stress S (the long runs at Δx = 1/20 settle at 121.7°
-    and 59.6°). The tolerance, 7.5°, is half the distance to the angles of a wall tension at
+    """Young: 120° for (σ¹ʷ, σ²ʷ) = (1, 0.5), 60° for (0.5, 1); measured 117.6° and 64.7° at
+    Δx = 1/15, t = 8 with the defaults (the long runs at Δx = 1/20 settle at 119.9° and 61.0°). The tolerance, 7.5°, is half the distance to the angles of a wall tension at
     half strength (104.5° / 75.5°), so it catches that and a swapped sign."""
     scene = sphjax.scenes.sessile_drop(sigma_1w=sigma_1w, sigma_2w=sigma_2w, **COARSE)
     young = theory.young_angle(1.0, sigma_1w, sigma_2w)

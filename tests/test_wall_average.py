@@ -49,15 +49,15 @@ def test_wall_rows_take_the_fluid_field_at_their_mirror_points(wall_average):
     ids = np.asarray(s.particles.wall_ids)
     away_from_seam = np.abs(x[ids, 0] - s.info["centre_x"]) < 0.5
     height = np.asarray(wall.average(jnp.asarray(x[:, 1])))
-    spread = np.sqrt(np.asarray(wall.average(jnp.asarray(x[:, 0] ** 2))) - x[ids, 0] ** 2)
+    spread2 = np.asarray(wall.average(jnp.asarray(x[:, 0] ** 2))) - x[ids, 0] ** 2  # (third row: no fluid)
     for depth, mirror_offset in ((0.5, 0.0145), (1.5, -0.0145)):
         row = away_from_seam & np.isclose(x[ids, 1], -depth * dx)
         offset = (height[row] - depth * dx) / dx
         if wall_average == "mirror":
             assert np.allclose(offset, mirror_offset, atol=1e-3)
-            assert np.allclose(spread[row], 0.170 * dx, rtol=0.01)
+            assert np.allclose(np.sqrt(spread2[row]), 0.170 * dx, rtol=0.01)
         else:
-            assert np.all(spread[row] > 0.55 * dx)
+            assert np.all(np.sqrt(spread2[row]) > 0.55 * dx)
     if wall_average == "mirror":
         normal, y = np.asarray(wall.normal), x[ids, 1]
         assert np.allclose(normal[(y < 0) & (y > -2 * dx)], [0.0, 1.0])

@@ -200,7 +200,7 @@ def _flat_fluid_wall_layer(wall_stress):
     p_f = P0 + Π_f,yy (T_yy = −P0 throughout the fluid). Returns the pieces the layer tests
     need and ``tension(p, rows)``, the tangential tension ∫ (T_xx + P0) dy of those rows with
     T = −p I + Π."""
-    s = sessile_drop(dx=1 / 20, sigma_1w=1.0, sigma_2w=0.5, wall_stress=wall_stress)
+    s = sessile_drop(dx=1 / 20, sigma_1w=1.0, sigma_2w=0.5, wall_stress=wall_stress, wall_average="shepard")
     m = s.model
     parts = s.particles.replace(phase=jnp.where(s.particles.is_wall, 2, 0))
     x = s.state.position

@@ -33,7 +33,8 @@ START_SHAPES = ("rectangle", "tall", "flat")
 _DROP_COMMON = dict(sigma_12=1.0, sigma_1w=0.0, sigma_2w=0.0, dx=1 / 30, h_factor=1.0,
                     rho_drop=1.0, rho_ambient=1.0, eta_drop=0.1, eta_ambient=0.1,
                     contact_line="smooth_image", wall_stress="S", wall_pressure="traction",
-                    wall_average="shepard", no_slip=True, dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0, sound_speed=None, delta=0.01)
+                    wall_average="shepard", no_slip=True, dtype="float64", dt=None, dt_factor=1.0,
+                    chi=None, chi_factor=4.0, sound_speed=None, delta=0.01)
 
 
 # ----------------------------------------------------------------------------- geometry helpers
@@ -186,9 +187,12 @@ def sessile_drop(**kwargs):
                               (METHOD.md §7.2), "C" or "S" (`Model.wall_stress`);
       wall_pressure="traction"  or "adami" (`Model.wall_pressure`: whether the wall pressure
                               makes the normal traction continuous, with the surface stress);
-      wall_average="shepard"  or "mirror" (`Model.wall_average`: the walls' pressure, velocity,
-                              stress and colour from the fluid around each wall particle's
-                              mirror point in the wall surface);
+      wall_average="mirror"   the walls' pressure, ghost velocity, stress and colour from the
+                              fluid around each wall particle's mirror point in the wall surface,
+                              or "shepard", from the fluid around the wall particle itself
+                              (`Model.wall_average`; the mirror point keeps the 90° contact line
+                              10³× quieter than the original method and the angles within 1° of
+                              Young at Δx = 1/20, experiments/README.md);
       no_slip=True            no-slip (True) or free-slip walls;
       dtype="float64", dt=None (from the criteria), dt_factor=1.0, chi=None, chi_factor=4.0,
       sound_speed=None, delta=0.01 (admissible density variation for the sound speed).
@@ -202,7 +206,8 @@ def sessile_drop(**kwargs):
     (contact_angle, drop_height, base_width from `sphjax.drop_shape`, recorded by `simulate`).
     The length scale for the sound speed and χ is the cap radius.
     """
-    allowed = dict(_DROP_COMMON, width=1.0, height=0.5, start="rectangle", box_width=2.0, box_height=1.0)
+    allowed = dict(_DROP_COMMON, wall_average="mirror", width=1.0, height=0.5, start="rectangle", box_width=2.0,
+                   box_height=1.0)
     check_kwargs("sessile_drop", kwargs, allowed)
     kw = dict(allowed, **kwargs)
     young = _common_checks("sessile_drop", kw)
