@@ -201,8 +201,7 @@ def sessile_drop(**kwargs):
     fluid particles beyond either surface), "area" (n_drop dx²), "n_drop", "young_angle" (degrees),
     "theory" (`theory.circular_cap(area, young_angle)`), "centre_x" (initial drop centre,
     box_width/2 up to dx/2 when the column counts' parities differ), "t_end" (7.0: at the
-    default Δx = 1/30 the 90° drop's angle has then settled to within its ±0.3° fluctuation,
-    89.4°), "wall_rows", "start", and "observables"
+    default Δx = 1/30 the 90° drop's angle has then settled to 90.08°, steady to 0.1°), "wall_rows", "start", and "observables"
     (contact_angle, drop_height, base_width from `sphjax.drop_shape`, recorded by `simulate`).
     The length scale for the sound speed and χ is the cap radius.
     """
