@@ -86,25 +86,25 @@ def plot_long_runs(data: dict, t_min: float = 25.0):
     for c in cases:
         ax = axes[angles.index(c["angle_young"])]
         inv, h = round(1 / c["dx"]), c.get("h_factor", 1.0)
-        kernel = ("" if h == 1.0 else f" h={h:g}Δx") + (" mirror" if c.get("wall_average") == "mirror" else "")
-        colour = colours.get(c["variant"] + (" mirror" if "mirror" in kernel else ""), "k")
-        ax.plot(c["history"]["t"][1:], c["history"]["angle"][1:], color=colour,
-                ls="--" if "h=" in kernel else {20: ":", 30: "-."}.get(inv, "-"), lw=1.2,
-                label=f"{c['variant']} 1/{inv}{kernel} {c['start']}")
-        pairs.setdefault((c["angle_young"], c["variant"], inv, kernel), []).append(c)
+        kernel = "" if h == 1.0 else f" h={h:g}Δx"
+        mirror = " mirror" if c.get("wall_average") == "mirror" else ""
+        ax.plot(c["history"]["t"][1:], c["history"]["angle"][1:], color=colours.get(c["variant"] + mirror, "k"),
+                ls="--" if kernel else {20: ":", 30: "-."}.get(inv, "-"), lw=1.2,
+                label=f"{c['variant']} 1/{inv}{kernel}{mirror} {c['start']}")
+        pairs.setdefault((c["angle_young"], c["variant"], inv, kernel, mirror), []).append(c)
     for ax, young in zip(axes, angles):
         ax.axhline(young, color="k", lw=0.8)
         ax.set(xlabel="t", ylabel="contact angle (deg)", title=f"Young {young}°",
                ylim=(young - 15, young + 15))
         ax.legend(fontsize=6)
     ax = axes[-1]
-    for (young, variant, inv, kernel), both in sorted(pairs.items()):
+    for (young, variant, inv, kernel, mirror), both in sorted(pairs.items()):
         if len(both) == 2:
             error = np.mean([c["angle"] for c in both]) - young
             cost = np.mean([c["wall_time_s"] for c in both])
-            ax.scatter(cost, error, color=colours.get(variant + (" mirror" if "mirror" in kernel else ""), "k"), marker="o" if young > 90 else "s",
-                       facecolors="none" if "h=" in kernel else None)
-            ax.annotate(f"{variant} {young}° 1/{inv}{kernel}", (cost, error), fontsize=7)
+            ax.scatter(cost, error, color=colours.get(variant + mirror, "k"), marker="o" if young > 90 else "s",
+                       facecolors="none" if kernel else None)
+            ax.annotate(f"{variant} {young}° 1/{inv}{kernel}{mirror}", (cost, error), fontsize=7)
     ax.axhspan(-2, 2, color="0.9", zorder=0)  # the 2° goal
     ax.set(xscale="log", xlabel="wall time of one run to t = 30 (s, one core)",
            ylabel="equilibrium angle − Young (deg)", title="error against cost")
