@@ -17,7 +17,9 @@ from sphjax.neighbours import NeighbourSearch, pair_geometry
 from sphjax.physics import density, forces, walls
 from sphjax.physics.contact_line import image_colour, image_phase, smooth_image_colour
 from sphjax.physics.forces import particle_surface_stress
-from sphjax.scenes.wetting import hydrostatic_column, sessile_drop, spreading_drop, wall_rows
+from sphjax.scenes.channel import wall_rows
+from sphjax.scenes.hydrostatic import hydrostatic_column
+from sphjax.scenes.wetting import sessile_drop, spreading_drop
 
 # ----------------------------------------------------------------------------- builders
 

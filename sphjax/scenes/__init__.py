@@ -1,6 +1,7 @@
 """Scene builders: ``sphjax.scenes.<name>(**kwargs) -> Scene``. Builders never run anything."""
 from .drops import periodic_drop, square_drop
-from .wetting import hydrostatic_column, sessile_drop, spreading_drop
+from .hydrostatic import hydrostatic_column
+from .wetting import sessile_drop, spreading_drop
 
 SCENES = {"periodic-drop": periodic_drop, "square-drop": square_drop, "sessile-drop": sessile_drop,
           "spreading-drop": spreading_drop, "hydrostatic-column": hydrostatic_column}

@@ -1,13 +1,5 @@
-"""Scenes with walls: the paper's static drop on a wall, its gravity-spreading drop, and a
-hydrostatic column (METHOD.md §6, §7, §10.2–10.4, §11 item 5).
-
-Geometry shared by all three: a fluid region ``0 <= x < box_width`` (periodic in x),
-``0 <= y < box_height`` on the lattice of spacing ``dx`` (points at cell centres), a bottom
-wall whose surface is ``y = 0`` (wall rows at ``y = -dx/2, -3dx/2, ...``) and a top wall whose
-surface is ``y = box_height`` (rows at ``box_height + dx/2, ...``). Each wall has
-``ceil(3h/dx)`` rows (h = h_factor·dx), so a fluid particle at the wall has full kernel support.
-The `Domain` is periodic in x on ``[0, box_width)`` and non-periodic in y, with a margin of 3h
-beyond the outermost wall rows (so that jax-md's cell list does not crowd the walls together).
+"""Drops on a wall: the paper's static drop and its gravity-spreading drop (METHOD.md §7,
+§10.2–10.4), in the walled channel of `sphjax.scenes.channel`.
 
 Wall particles have phase P (= the number of fluid phases), ``is_wall`` True, zero velocity;
 the σ matrix's wall row applies to both walls (the engine has no "neutral lid": the top wall
@@ -17,15 +9,13 @@ from __future__ import annotations
 
 import math
 
-import jax.numpy as jnp
 import numpy as np
-from scipy import optimize
 
 from .. import theory
-from ..model import Domain
-from .base import assemble, check_kwargs, lattice, require_positive, sigma_matrix
+from .base import assemble, check_kwargs, require_positive, sigma_matrix
+from .channel import cells, channel_wall_mirror, walled_channel
 
-__all__ = ["sessile_drop", "spreading_drop", "hydrostatic_column", "wall_rows", "START_SHAPES"]
+__all__ = ["sessile_drop", "spreading_drop", "START_SHAPES"]
 
 START_SHAPES = ("rectangle", "tall", "flat")
 
@@ -35,51 +25,6 @@ _DROP_COMMON = dict(sigma_12=1.0, sigma_1w=0.0, sigma_2w=0.0, dx=1 / 30, h_facto
                     contact_line="smooth_image", wall_stress="S", wall_pressure="traction",
                     wall_average="shepard", no_slip=True, dtype="float64", dt=None, dt_factor=1.0,
                     chi=None, chi_factor=4.0, sound_speed=None, delta=0.01)
-
-
-# ----------------------------------------------------------------------------- geometry helpers
-
-
-def wall_rows(h_factor: float) -> int:
-    """Number of wall rows that cover the kernel cutoff 3h: ceil(3 h/dx) = ceil(3 h_factor)."""
-    return int(math.ceil(3.0 * h_factor - 1e-9))
-
-
-def _cells(name: str, length: float, dx: float) -> int:
-    """``length/dx`` as an integer; ValueError if the length is not a whole number of spacings."""
-    n = length / dx
-    if abs(n - round(n)) > 1e-6 * max(1.0, n):
-        raise ValueError(f"{name}={length} must be a whole number of particle spacings dx={dx} "
-                         f"(got {name}/dx = {n:.6g})")
-    return int(round(n))
-
-
-def _channel(box_width: float, box_height: float, dx: float, h_factor: float):
-    """Fluid lattice, wall particles (bottom and top) and the `Domain` of a walled channel.
-
-    Returns ``(fluid[Nf, 2], walls[Nw, 2], domain, rows)``.
-    """
-    nx = _cells("box_width", box_width, dx)
-    ny = _cells("box_height", box_height, dx)
-    rows = wall_rows(h_factor)
-    if nx * dx <= (6.0 * h_factor + 1.0) * dx:  # minimum image: > two cutoffs plus the list skin
-        raise ValueError(f"box_width={box_width} must exceed two kernel cutoffs plus dx "
-                         f"(6 h + dx = {(6 * h_factor + 1) * dx:.4g})")
-    if ny < 2:
-        raise ValueError(f"box_height={box_height} must hold at least 2 rows of dx={dx}")
-    fluid = lattice((0.0, 0.0), (nx * dx, ny * dx), dx)
-    bottom = lattice((0.0, -rows * dx), (nx * dx, 0.0), dx)
-    top = lattice((0.0, ny * dx), (nx * dx, (ny + rows) * dx), dx)
-    margin = 3.0 * h_factor * dx
-    domain = Domain((0.0, -rows * dx - margin), (nx * dx, ny * dx + rows * dx + margin), (True, False))
-    return fluid, np.concatenate([bottom, top]), domain, rows
-
-
-def channel_wall_mirror(walls, lid_y: float):
-    """2 d_w n_w of each wall particle of `_channel` (``Particles.wall_mirror``): the vector to
-    its mirror image in the surface of its own wall, y = 0 below the fluid, y = ``lid_y`` above."""
-    y = walls[:, 1]
-    return np.stack([np.zeros_like(y), np.where(y < 0, -2.0 * y, 2.0 * (lid_y - y))], axis=-1)
 
 
 def _validate_sigmas(builder: str, sigma_12: float, sigma_1w: float, sigma_2w: float) -> float:
@@ -227,7 +172,7 @@ def sessile_drop(**kwargs):
     if w < dx or hgt < dx:
         raise ValueError(f"sessile_drop: the {start} start ({w:.4g} × {hgt:.4g}) must be at least dx={dx} in each direction")
 
-    fluid, walls, domain, rows = _channel(box_width, box_height, dx, kw["h_factor"])
+    fluid, walls, domain, rows = walled_channel(box_width, box_height, dx, kw["h_factor"])
     in_drop, centre_x = _rectangle_mask(fluid, dx, box_width / 2, w, hgt)
     n_drop = int(in_drop.sum())
     area = n_drop * dx**2
@@ -236,7 +181,7 @@ def sessile_drop(**kwargs):
         raise ValueError(f"sessile_drop: the equilibrium cap ({cap['max_width']:.4g} wide, {cap['height']:.4g} high "
                          f"at θ = {young:.4g}°) does not fit box_width={box_width}, box_height={box_height} "
                          f"with a kernel cutoff to spare")
-    info = {"wall_y": 0.0, "lid_y": _cells("box_height", box_height, dx) * dx, "area": area, "n_drop": n_drop,
+    info = {"wall_y": 0.0, "lid_y": cells("box_height", box_height, dx) * dx, "area": area, "n_drop": n_drop,
             "young_angle": young, "theory": cap,
             "centre_x": centre_x, "t_end": 7.0, "wall_rows": rows, "start": start,
             "observables": _shape_observables()}
@@ -292,7 +237,7 @@ def spreading_drop(**kwargs):
                          f"(2 R0 + two cutoffs) and box_height={box_height} (R0 + a cutoff)")
     g = eotvos * kw["sigma_12"] / (delta_rho * radius**2) if eotvos > 0 else 0.0
 
-    fluid, walls, domain, rows = _channel(box_width, box_height, dx, kw["h_factor"])
+    fluid, walls, domain, rows = walled_channel(box_width, box_height, dx, kw["h_factor"])
     centre_x = box_width / 2
     in_drop = (fluid[:, 0] - centre_x) ** 2 + fluid[:, 1] ** 2 < radius**2
     n_drop = int(in_drop.sum())
@@ -303,126 +248,10 @@ def spreading_drop(**kwargs):
         cap = theory.circular_cap(math.pi * radius**2 / 2, young)
         ref = {"height": cap["height"], "half_width": cap["half_width"], "apex_curvature": 1.0 / cap["R"],
                "area": math.pi * radius**2 / 2}
-    info = {"wall_y": 0.0, "lid_y": _cells("box_height", box_height, dx) * dx, "area": area, "n_drop": n_drop,
+    info = {"wall_y": 0.0, "lid_y": cells("box_height", box_height, dx) * dx, "area": area, "n_drop": n_drop,
             "radius": radius,
             "radius_discrete": math.sqrt(2 * area / math.pi), "eotvos": eotvos, "g": g,
             "young_angle": young, "theory": ref, "e0": theory.cap_height_small_eotvos(radius, young),
             "centre_x": centre_x, "t_end": 10.0, "wall_rows": rows, "observables": _shape_observables()}
     return _assemble_drop("spreading_drop", kwargs, kw, fluid, walls, domain, in_drop, gravity=(0.0, -g),
                           length=radius, height=box_height, info=info)
-
-
-# ----------------------------------------------------------------------------- hydrostatic column
-
-
-def _hydrostatic_profile(n_rows: int, dx: float, rho0: float, p0: float, g: float, gamma: float):
-    """Row heights and densities of a completely filled, closed column in hydrostatic balance.
-
-    With the Tait EOS p = p0[(ρ/ρ0)^γ − 1] + χ and dp/dy = −ρ g:
-        ρ(y)^(γ−1) = ρ_b^(γ−1) − b y,   b = (γ−1) ρ0^γ g/(γ p0),
-        M(y) = ∫_0^y ρ dy' = [ρ_b^γ − (ρ_b^(γ−1) − b y)^κ]/(κ b),   κ = γ/(γ−1).
-    ρ_b (bottom density) is fixed by conservation of mass, M(H) = ρ0 H with H = n_rows dx (the box
-    holds as many particles as the uniform lattice). Row k sits at the mass midpoint of its slab,
-    M(y_k) = ρ0 (k + ½) dx. Returns (y[n_rows], rho[n_rows], rho_b, rho_top).
-    """
-    H = n_rows * dx
-    m_k = rho0 * (np.arange(n_rows) + 0.5) * dx
-    if g == 0:
-        return (m_k / rho0, np.full(n_rows, rho0), rho0, rho0)
-    e = gamma - 1.0
-    b = e * rho0**gamma * g / (gamma * p0)
-    k = gamma / e
-
-    def mass(y, rho_b):
-        a = rho_b**e
-        return (rho_b**gamma - (a - b * y) ** k) / (k * b)
-
-    lo = max(rho0, (b * H) ** (1 / e))  # ρ_b >= ρ0 (density falls with height) and ρ(H) >= 0
-    rho_b = optimize.brentq(lambda r: mass(H, r) - rho0 * H, lo, 2.0 * lo + (b * H) ** (1 / e),
-                            xtol=1e-15, rtol=1e-15)
-    a = rho_b**e
-    y = (a - (rho_b**gamma - k * b * m_k) ** (1 / k)) / b
-    rho = (a - b * y) ** (1 / e)
-    return y, rho, rho_b, (a - b * H) ** (1 / e)
-
-
-def hydrostatic_column(**kwargs):
-    """One fluid at rest in a closed, completely filled channel under gravity (METHOD.md §11 item 5).
-
-    Keywords (defaults):
-      depth=1.0        H: the fluid fills 0 <= y < H; walls (ceil(3 h_factor) rows) below y = 0 and above y = H;
-      box_width=0.5    periodic width (a whole number of dx, > 6 h);
-      g=1.0            gravity (0, −g) (>= 0);
-      rho=1.0, eta=0.1 density and viscosity of the single phase;
-      dx=1/20, h_factor=1.0, no_slip=True, wall_average="shepard" (or "mirror", `Model.wall_average`),
-      dtype="float64", dt=None, dt_factor=1.0, chi=None (rule: ρ g H), chi_factor=4.0, sound_speed=None,
-      delta=0.01;
-      start="hydrostatic"   fluid rows placed at the heights of the hydrostatic balance of the Tait
-                            EOS (`_hydrostatic_profile`, density varying by ≈ ρgH/(γ p0) ≈ δ over
-                            the column), wall particles on the lattice with the pressure of the
-                            fluid beside them, so the column starts at rest close to equilibrium; or "uniform"
-                            (the plain lattice: it is then compressed by gravity and rings with the
-                            acoustic period 2H/c, damped only by viscosity).
-
-    There is no free surface (sphjax has no free-surface treatment): the box is closed and full, so
-    the pressure level is set by mass conservation, not by a surface. The mean density stays ρ0,
-    so p ≈ χ at mid-depth and p_top ≈ χ − ρ g H/2, p_bottom ≈ χ + ρ g H/2 (to first order in
-    ρgH/p0; the exact values of the initial profile are in ``info["theory"]``). Check the slope
-    dp/dy = −ρ g and the linearity of the profile, not an absolute p(top).
-
-    ``info``: "wall_y" (0.0), "lid_y" (depth), "depth", "g", "wall_rows", "theory" with "pressure_slope" (−ρ0 g),
-    "p_top", "p_bottom", "rho_top", "rho_bottom" (exact Tait–hydrostatic values of the balance the
-    start uses), "t_end" (1.0).
-    """
-    allowed = dict(depth=1.0, box_width=0.5, g=1.0, rho=1.0, eta=0.1, dx=1 / 20, h_factor=1.0, no_slip=True,
-                   wall_average="shepard", dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0, sound_speed=None,
-                   delta=0.01, start="hydrostatic")
-    check_kwargs("hydrostatic_column", kwargs, allowed)
-    kw = dict(allowed, **kwargs)
-    require_positive(depth=kw["depth"], box_width=kw["box_width"], rho=kw["rho"], eta=kw["eta"], dx=kw["dx"],
-                     h_factor=kw["h_factor"], delta=kw["delta"])
-    g = kw["g"]
-    if not (math.isfinite(g) and g >= 0):
-        raise ValueError(f"hydrostatic_column: g must be a finite number >= 0, got {g}")
-    if kw["start"] not in ("hydrostatic", "uniform"):
-        raise ValueError(f"hydrostatic_column: start must be 'hydrostatic' or 'uniform', got {kw['start']!r}")
-    dx, depth = kw["dx"], kw["depth"]
-    fluid, walls, domain, rows = _channel(kw["box_width"], depth, dx, kw["h_factor"])
-    position = np.concatenate([fluid, walls])
-    n_f = len(fluid)
-    is_wall = np.arange(len(position)) >= n_f
-    phase = np.where(is_wall, 1, 0)
-    scene = assemble(
-        name="hydrostatic_column", kwargs=kwargs, position=position, phase=phase, is_wall=is_wall, domain=domain,
-        dx=dx, h_factor=kw["h_factor"], rho0=[kw["rho"]], eta=[kw["eta"]], sigma=sigma_matrix(1, True),
-        gravity=(0.0, -g), length=depth, height=depth, delta=kw["delta"], chi_factor=kw["chi_factor"],
-        chi=kw["chi"], sound_speed=kw["sound_speed"], dt=kw["dt"], dt_factor=kw["dt_factor"], dtype=kw["dtype"],
-        no_slip=kw["no_slip"], wall_average=kw["wall_average"],
-        wall_mirror=channel_wall_mirror(walls, _cells("depth", depth, dx) * dx))
-    rho0, p0, chi = kw["rho"], float(scene.params.p0), float(scene.params.chi)
-    gamma = scene.model.gamma
-    n_rows = _cells("depth", depth, dx)
-    y_rows, rho_rows, rho_b, rho_t = _hydrostatic_profile(n_rows, dx, rho0, p0, g, gamma)
-
-    def tait(r):
-        return p0 * ((r / rho0) ** gamma - 1.0) + chi
-
-    info = {"wall_y": 0.0, "lid_y": _cells("depth", depth, dx) * dx, "depth": depth, "g": g, "wall_rows": rows,
-            "start": kw["start"], "t_end": 1.0,
-            "theory": {"pressure_slope": -rho0 * g, "p_top": tait(rho_t), "p_bottom": tait(rho_b),
-                       "rho_top": rho_t, "rho_bottom": rho_b}}
-    scene.info.update(info)
-    if kw["start"] == "uniform":
-        return scene
-    row = np.floor(fluid[:, 1] / dx).astype(int)
-    pos = position.copy()
-    pos[:n_f, 1] = y_rows[row]
-    # Walls stay on the lattice; the density sum counts them as compressed like the fluid they
-    # touch (`physics.density.wall_compression`, from their pressure), so start them at the
-    # pressure of the fluid beside them.
-    rho = np.concatenate([rho_rows[row], np.where(walls[:, 1] < 0, rho_b, rho_t)])
-    state = scene.state
-    ftype = state.position.dtype
-    state = state.replace(position=jnp.asarray(pos, ftype), density=jnp.asarray(rho, ftype),
-                          pressure=jnp.asarray(tait(rho), ftype))
-    return scene.replace(state=state)

@@ -1,0 +1,62 @@
+"""The walled channel all wall scenes stand in (METHOD.md §6).
+
+A fluid region ``0 <= x < box_width`` (periodic in x), ``0 <= y < box_height`` on the lattice of
+spacing ``dx`` (points at cell centres), a bottom wall whose surface is ``y = 0`` (wall rows at
+``y = -dx/2, -3dx/2, ...``) and a top wall whose surface is ``y = box_height`` (rows at
+``box_height + dx/2, ...``). Each wall has ``ceil(3h/dx)`` rows (h = h_factor·dx), so a fluid
+particle at the wall has full kernel support. The `Domain` is periodic in x on ``[0, box_width)``
+and non-periodic in y, with a margin of 3h beyond the outermost wall rows (so that jax-md's cell
+list does not crowd the walls together).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..model import Domain
+from .base import lattice
+
+__all__ = ["wall_rows", "cells", "walled_channel", "channel_wall_mirror"]
+
+
+def wall_rows(h_factor: float) -> int:
+    """Number of wall rows that cover the kernel cutoff 3h: ceil(3 h/dx) = ceil(3 h_factor)."""
+    return int(math.ceil(3.0 * h_factor - 1e-9))
+
+
+def cells(name: str, length: float, dx: float) -> int:
+    """``length/dx`` as an integer; ValueError if the length is not a whole number of spacings."""
+    n = length / dx
+    if abs(n - round(n)) > 1e-6 * max(1.0, n):
+        raise ValueError(f"{name}={length} must be a whole number of particle spacings dx={dx} "
+                         f"(got {name}/dx = {n:.6g})")
+    return int(round(n))
+
+
+def walled_channel(box_width: float, box_height: float, dx: float, h_factor: float):
+    """Fluid lattice, wall particles (bottom and top) and the `Domain` of a walled channel.
+
+    Returns ``(fluid[Nf, 2], walls[Nw, 2], domain, rows)``.
+    """
+    nx = cells("box_width", box_width, dx)
+    ny = cells("box_height", box_height, dx)
+    rows = wall_rows(h_factor)
+    if nx * dx <= (6.0 * h_factor + 1.0) * dx:  # minimum image: > two cutoffs plus the list skin
+        raise ValueError(f"box_width={box_width} must exceed two kernel cutoffs plus dx "
+                         f"(6 h + dx = {(6 * h_factor + 1) * dx:.4g})")
+    if ny < 2:
+        raise ValueError(f"box_height={box_height} must hold at least 2 rows of dx={dx}")
+    fluid = lattice((0.0, 0.0), (nx * dx, ny * dx), dx)
+    bottom = lattice((0.0, -rows * dx), (nx * dx, 0.0), dx)
+    top = lattice((0.0, ny * dx), (nx * dx, (ny + rows) * dx), dx)
+    margin = 3.0 * h_factor * dx
+    domain = Domain((0.0, -rows * dx - margin), (nx * dx, ny * dx + rows * dx + margin), (True, False))
+    return fluid, np.concatenate([bottom, top]), domain, rows
+
+
+def channel_wall_mirror(walls, lid_y: float):
+    """2 d_w n_w of each wall particle of `walled_channel` (``Particles.wall_mirror``): the vector to
+    its mirror image in the surface of its own wall, y = 0 below the fluid, y = ``lid_y`` above."""
+    y = walls[:, 1]
+    return np.stack([np.zeros_like(y), np.where(y < 0, -2.0 * y, 2.0 * (lid_y - y))], axis=-1)

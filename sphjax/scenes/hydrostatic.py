@@ -1,0 +1,127 @@
+"""A hydrostatic column: one fluid at rest in a closed, full channel under gravity
+(METHOD.md §6, §11 item 5), the check of the wall pressure's body-force term."""
+from __future__ import annotations
+
+import math
+
+import jax.numpy as jnp
+import numpy as np
+from scipy import optimize
+
+from .base import assemble, check_kwargs, require_positive, sigma_matrix
+from .channel import cells, channel_wall_mirror, walled_channel
+
+__all__ = ["hydrostatic_column"]
+
+
+def _hydrostatic_profile(n_rows: int, dx: float, rho0: float, p0: float, g: float, gamma: float):
+    """Row heights and densities of a completely filled, closed column in hydrostatic balance.
+
+    With the Tait EOS p = p0[(ρ/ρ0)^γ − 1] + χ and dp/dy = −ρ g:
+        ρ(y)^(γ−1) = ρ_b^(γ−1) − b y,   b = (γ−1) ρ0^γ g/(γ p0),
+        M(y) = ∫_0^y ρ dy' = [ρ_b^γ − (ρ_b^(γ−1) − b y)^κ]/(κ b),   κ = γ/(γ−1).
+    ρ_b (bottom density) is fixed by conservation of mass, M(H) = ρ0 H with H = n_rows dx (the box
+    holds as many particles as the uniform lattice). Row k sits at the mass midpoint of its slab,
+    M(y_k) = ρ0 (k + ½) dx. Returns (y[n_rows], rho[n_rows], rho_b, rho_top).
+    """
+    H = n_rows * dx
+    m_k = rho0 * (np.arange(n_rows) + 0.5) * dx
+    if g == 0:
+        return (m_k / rho0, np.full(n_rows, rho0), rho0, rho0)
+    e = gamma - 1.0
+    b = e * rho0**gamma * g / (gamma * p0)
+    k = gamma / e
+
+    def mass(y, rho_b):
+        a = rho_b**e
+        return (rho_b**gamma - (a - b * y) ** k) / (k * b)
+
+    lo = max(rho0, (b * H) ** (1 / e))  # ρ_b >= ρ0 (density falls with height) and ρ(H) >= 0
+    rho_b = optimize.brentq(lambda r: mass(H, r) - rho0 * H, lo, 2.0 * lo + (b * H) ** (1 / e),
+                            xtol=1e-15, rtol=1e-15)
+    a = rho_b**e
+    y = (a - (rho_b**gamma - k * b * m_k) ** (1 / k)) / b
+    rho = (a - b * y) ** (1 / e)
+    return y, rho, rho_b, (a - b * H) ** (1 / e)
+
+
+def hydrostatic_column(**kwargs):
+    """One fluid at rest in a closed, completely filled channel under gravity (METHOD.md §11 item 5).
+
+    Keywords (defaults):
+      depth=1.0        H: the fluid fills 0 <= y < H; walls (ceil(3 h_factor) rows) below y = 0 and above y = H;
+      box_width=0.5    periodic width (a whole number of dx, > 6 h);
+      g=1.0            gravity (0, −g) (>= 0);
+      rho=1.0, eta=0.1 density and viscosity of the single phase;
+      dx=1/20, h_factor=1.0, no_slip=True, wall_average="shepard" (or "mirror", `Model.wall_average`),
+      dtype="float64", dt=None, dt_factor=1.0, chi=None (rule: ρ g H), chi_factor=4.0, sound_speed=None,
+      delta=0.01;
+      start="hydrostatic"   fluid rows placed at the heights of the hydrostatic balance of the Tait
+                            EOS (`_hydrostatic_profile`, density varying by ≈ ρgH/(γ p0) ≈ δ over
+                            the column), wall particles on the lattice with the pressure of the
+                            fluid beside them, so the column starts at rest close to equilibrium; or "uniform"
+                            (the plain lattice: it is then compressed by gravity and rings with the
+                            acoustic period 2H/c, damped only by viscosity).
+
+    There is no free surface (sphjax has no free-surface treatment): the box is closed and full, so
+    the pressure level is set by mass conservation, not by a surface. The mean density stays ρ0,
+    so p ≈ χ at mid-depth and p_top ≈ χ − ρ g H/2, p_bottom ≈ χ + ρ g H/2 (to first order in
+    ρgH/p0; the exact values of the initial profile are in ``info["theory"]``). Check the slope
+    dp/dy = −ρ g and the linearity of the profile, not an absolute p(top).
+
+    ``info``: "wall_y" (0.0), "lid_y" (depth), "depth", "g", "wall_rows", "theory" with "pressure_slope" (−ρ0 g),
+    "p_top", "p_bottom", "rho_top", "rho_bottom" (exact Tait–hydrostatic values of the balance the
+    start uses), "t_end" (1.0).
+    """
+    allowed = dict(depth=1.0, box_width=0.5, g=1.0, rho=1.0, eta=0.1, dx=1 / 20, h_factor=1.0, no_slip=True,
+                   wall_average="shepard", dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0, sound_speed=None,
+                   delta=0.01, start="hydrostatic")
+    check_kwargs("hydrostatic_column", kwargs, allowed)
+    kw = dict(allowed, **kwargs)
+    require_positive(depth=kw["depth"], box_width=kw["box_width"], rho=kw["rho"], eta=kw["eta"], dx=kw["dx"],
+                     h_factor=kw["h_factor"], delta=kw["delta"])
+    g = kw["g"]
+    if not (math.isfinite(g) and g >= 0):
+        raise ValueError(f"hydrostatic_column: g must be a finite number >= 0, got {g}")
+    if kw["start"] not in ("hydrostatic", "uniform"):
+        raise ValueError(f"hydrostatic_column: start must be 'hydrostatic' or 'uniform', got {kw['start']!r}")
+    dx, depth = kw["dx"], kw["depth"]
+    fluid, walls, domain, rows = walled_channel(kw["box_width"], depth, dx, kw["h_factor"])
+    n_rows = cells("depth", depth, dx)
+    position = np.concatenate([fluid, walls])
+    n_f = len(fluid)
+    is_wall = np.arange(len(position)) >= n_f
+    phase = np.where(is_wall, 1, 0)
+    scene = assemble(
+        name="hydrostatic_column", kwargs=kwargs, position=position, phase=phase, is_wall=is_wall, domain=domain,
+        dx=dx, h_factor=kw["h_factor"], rho0=[kw["rho"]], eta=[kw["eta"]], sigma=sigma_matrix(1, True),
+        gravity=(0.0, -g), length=depth, height=depth, delta=kw["delta"], chi_factor=kw["chi_factor"],
+        chi=kw["chi"], sound_speed=kw["sound_speed"], dt=kw["dt"], dt_factor=kw["dt_factor"], dtype=kw["dtype"],
+        no_slip=kw["no_slip"], wall_average=kw["wall_average"],
+        wall_mirror=channel_wall_mirror(walls, n_rows * dx))
+    rho0, p0, chi = kw["rho"], float(scene.params.p0), float(scene.params.chi)
+    gamma = scene.model.gamma
+    y_rows, rho_rows, rho_b, rho_t = _hydrostatic_profile(n_rows, dx, rho0, p0, g, gamma)
+
+    def tait(r):
+        return p0 * ((r / rho0) ** gamma - 1.0) + chi
+
+    info = {"wall_y": 0.0, "lid_y": n_rows * dx, "depth": depth, "g": g, "wall_rows": rows,
+            "start": kw["start"], "t_end": 1.0,
+            "theory": {"pressure_slope": -rho0 * g, "p_top": tait(rho_t), "p_bottom": tait(rho_b),
+                       "rho_top": rho_t, "rho_bottom": rho_b}}
+    scene.info.update(info)
+    if kw["start"] == "uniform":
+        return scene
+    row = np.floor(fluid[:, 1] / dx).astype(int)
+    pos = position.copy()
+    pos[:n_f, 1] = y_rows[row]
+    # Walls stay on the lattice; the density sum counts them as compressed like the fluid they
+    # touch (`physics.density.wall_compression`, from their pressure), so start them at the
+    # pressure of the fluid beside them.
+    rho = np.concatenate([rho_rows[row], np.where(walls[:, 1] < 0, rho_b, rho_t)])
+    state = scene.state
+    ftype = state.position.dtype
+    state = state.replace(position=jnp.asarray(pos, ftype), density=jnp.asarray(rho, ftype),
+                          pressure=jnp.asarray(tait(rho), ftype))
+    return scene.replace(state=state)
