@@ -194,7 +194,8 @@ class Model:
                    particles' pressure, ghost velocity, mirrored stress and smooth image colour
                    are averaged from, the fluid around the wall particle itself or around its
                    mirror point (`walls.wall_neighbours`; needs ``particles.wall_mirror``, which
-                   the channel builders supply; `sessile_drop`'s default). With S, "mirror"
+                   the channel builders supply and `scenes.base.wall_mirror_from_distance` gives
+                   for any wall from its signed distance; `sessile_drop`'s default). With S, "mirror"
                    keeps the 90° contact line 1.1·10³× quieter than the original method at
                    Δx = 1/20 (Shepard: 6×) at the same cost (experiments/README.md).
     wall_pressure  "traction" (default): Adami's extrapolated wall pressure corrected so that the

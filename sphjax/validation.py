@@ -107,9 +107,9 @@ def check_wall_mirror(wall_mirror, n_wall: int, dim: int, wall_average: str):
         return
     if wall_mirror is None or np.size(wall_mirror) == 0:
         raise ValueError("wall_average='mirror' needs particles.wall_mirror, each wall particle's vector 2 d_w n_w "
-                         "to its mirror point (sphjax.scenes.channel.channel_wall_mirror gives it for the channel "
-                         "scenes; for a scene of your own pass wall_mirror=[N_w, d] to scenes.base.assemble), "
-                         "or use wall_average='shepard'")
+                         "to its mirror point (the channel scenes supply it; for a scene of your own pass "
+                         "wall_mirror=[N_w, d] to scenes.base.assemble, e.g. from the solid's signed distance "
+                         "with scenes.base.wall_mirror_from_distance), or use wall_average='shepard'")
     _shape("wall_mirror", wall_mirror, (n_wall, dim))
     length = np.linalg.norm(np.asarray(wall_mirror, dtype=float), axis=-1)
     if not (np.isfinite(length).all() and (length > 0).all()):

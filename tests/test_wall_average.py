@@ -11,7 +11,7 @@ import sphjax
 from sphjax.model import Domain
 from sphjax.neighbours import NeighbourSearch, pair_geometry
 from sphjax.physics import walls
-from sphjax.scenes.base import assemble, lattice, sigma_matrix
+from sphjax.scenes.base import assemble, lattice, sigma_matrix, wall_mirror_from_distance
 from sphjax.scenes.wetting import sessile_drop
 from sphjax.simulate import prepare
 
@@ -31,6 +31,37 @@ def test_channel_mirror_points_are_the_wall_particles_reflected_in_their_wall():
     assert np.allclose(image[below, 1], -x[below, 1])  # reflected in y = 0
     assert np.allclose(image[~below, 1], 2 * lid - x[~below, 1])  # reflected in y = lid
     assert np.all((image[:, 1] > 0) & (image[:, 1] < lid))
+
+
+def test_mirror_points_of_a_cylinder_and_an_inclined_wall_from_their_signed_distance():
+    """A solid cylinder of radius R: the image of a wall particle at radius r < R lies on the same
+    ray at 2R − r. An inclined plane through p with unit normal n (into the fluid): the image is
+    the reflection x − 2((x − p)·n) n."""
+    rng = np.random.default_rng(0)
+    centre, radius = np.array([0.3, -0.2]), 1.0
+    angle = rng.uniform(0, 2 * np.pi, 50)
+    r = rng.uniform(0.7, 0.99, 50)
+    x = centre + r[:, None] * np.stack([np.cos(angle), np.sin(angle)], -1)
+    image = x + wall_mirror_from_distance(x, lambda q: radius - jnp.linalg.norm(q - jnp.asarray(centre)))
+    assert np.allclose(np.linalg.norm(image - centre, axis=-1), 2 * radius - r, rtol=0, atol=1e-12)
+    assert np.allclose(np.arctan2(*(image - centre).T[::-1]), np.arctan2(*(x - centre).T[::-1]), atol=1e-12)
+
+    n, p = np.array([np.sin(0.4), np.cos(0.4)]), np.array([0.0, 0.1])
+    depth = rng.uniform(0.01, 0.2, 50)
+    x = p + rng.uniform(-1, 1, 50)[:, None] * np.array([n[1], -n[0]]) - depth[:, None] * n
+    image = x + wall_mirror_from_distance(x, lambda q: -jnp.dot(q - jnp.asarray(p), jnp.asarray(n)))
+    assert np.allclose(image, x - 2 * ((x - p) @ n)[:, None] * n, rtol=0, atol=1e-12)
+    assert np.allclose((image - p) @ n, depth, rtol=0, atol=1e-12)
+
+
+def test_wall_mirror_from_distance_rejects_fluid_points_and_non_distances():
+    wall = np.array([[0.0, -0.05], [0.1, -0.15]])
+    with pytest.raises(ValueError, match=r"signed_distance must be > 0 inside the solid.*wall particle 1"):
+        wall_mirror_from_distance(wall, lambda q: q[1] + 0.1)  # the second particle is in the fluid
+    with pytest.raises(ValueError, match=r"signed_distance must be a distance function, \|∇φ\| = 1.*got \|∇φ\| = 2"):
+        wall_mirror_from_distance(wall, lambda q: -2.0 * q[1])
+    with pytest.raises(ValueError, match=r"wall_position must have shape \[N_w, d\]"):
+        wall_mirror_from_distance(wall[0], lambda q: -q[1])
 
 
 @pytest.mark.parametrize("wall_average", ["shepard", "mirror"])

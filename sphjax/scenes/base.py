@@ -23,6 +23,41 @@ def lattice(lo, hi, dx: float) -> np.ndarray:
     return np.stack([g.ravel() for g in grid], axis=-1)
 
 
+def wall_mirror_from_distance(wall_position, signed_distance) -> np.ndarray:
+    """``Particles.wall_mirror`` of any wall from the solid's signed distance φ (> 0 inside the
+    solid, < 0 in the fluid, |∇φ| = 1): the vector from each wall particle to its mirror image in
+    the wall surface,
+
+        m_w = −2 φ(x_w) ∇φ(x_w)  (= 2 d_w n_w, d_w = φ(x_w) the depth, n_w = −∇φ the wall normal
+                                  into the fluid),
+
+    exact for a plane and for a circle or sphere (the image of radius r in a solid of radius R is
+    at 2R − r). ``signed_distance`` maps one position ``[d]`` to a scalar and must be
+    differentiable by JAX (a plane: ``lambda x: -x[1]``; a solid cylinder of radius R about c:
+    ``lambda x: R - jnp.linalg.norm(x - c)``). ValueError, naming the wall particle, if φ <= 0 at
+    a wall particle (it is not inside the solid) or |∇φ| is not 1 there (φ is no distance).
+    """
+    import jax
+    x = np.asarray(_as_floats("wall_position", wall_position))
+    if x.ndim != 2:
+        raise ValueError(f"wall_position must have shape [N_w, d], got {list(x.shape)}")
+    phi, grad = (np.asarray(a) for a in jax.vmap(jax.value_and_grad(signed_distance))(jnp.asarray(x)))
+    if phi.shape != (len(x),):
+        raise ValueError(f"signed_distance must map one position [{x.shape[1]}] to a scalar, got shape {list(phi.shape[1:])}")
+    outside = np.flatnonzero(~(phi > 0))
+    if outside.size:
+        i = outside[0]
+        raise ValueError(f"signed_distance must be > 0 inside the solid at every wall particle; got φ = {phi[i]:.4g} "
+                         f"at wall particle {i} (x = {x[i].tolist()}), {outside.size} such particles in all")
+    slope = np.linalg.norm(grad, axis=-1)
+    wrong = np.flatnonzero(~(np.abs(slope - 1.0) <= 1e-6))
+    if wrong.size:
+        i = wrong[0]
+        raise ValueError(f"signed_distance must be a distance function, |∇φ| = 1 at the wall particles; got "
+                         f"|∇φ| = {slope[i]:.6g} at wall particle {i} (x = {x[i].tolist()})")
+    return -2.0 * phi[:, None] * grad
+
+
 def _as_floats(name: str, v) -> np.ndarray:
     if isinstance(v, (str, bytes, bool, np.bool_)) or (isinstance(v, (list, tuple)) and
                                                       any(isinstance(e, (str, bytes, bool)) for e in v)):

@@ -12,10 +12,11 @@ from __future__ import annotations
 
 import math
 
+import jax.numpy as jnp
 import numpy as np
 
 from ..model import Domain
-from .base import lattice
+from .base import lattice, wall_mirror_from_distance
 
 __all__ = ["wall_rows", "cells", "walled_channel", "channel_wall_mirror"]
 
@@ -57,6 +58,6 @@ def walled_channel(box_width: float, box_height: float, dx: float, h_factor: flo
 
 def channel_wall_mirror(walls, lid_y: float):
     """2 d_w n_w of each wall particle of `walled_channel` (``Particles.wall_mirror``): the vector to
-    its mirror image in the surface of its own wall, y = 0 below the fluid, y = ``lid_y`` above."""
-    y = walls[:, 1]
-    return np.stack([np.zeros_like(y), np.where(y < 0, -2.0 * y, 2.0 * (lid_y - y))], axis=-1)
+    its mirror image in the surface of its own wall, y = 0 below the fluid, y = ``lid_y`` above
+    (`wall_mirror_from_distance` with the channel's solid, φ = max(−y, y − lid_y))."""
+    return wall_mirror_from_distance(walls, lambda x: jnp.maximum(-x[1], x[1] - lid_y))
