@@ -9,6 +9,7 @@ quarter of the run. Writes experiments/results/static_angles.json (appending/ove
     python experiments/static_angles.py --dx 20 30 --variants S C --angles 120 60 --t-end 30   # equilibria
     python experiments/static_angles.py --dx 20 30 --variants S --angles 120 60 --t-end 30 --wall-average mirror
     python experiments/static_angles.py --plot      # results/static_angles_long.png from the JSON
+    python experiments/static_angles.py --plot-dx   # results/static_angles_dx.png: the angles against Δx
 """
 from __future__ import annotations
 
@@ -113,6 +114,59 @@ def plot_long_runs(data: dict, t_min: float = 25.0):
     fig.savefig(OUT.with_name("static_angles_long.png"), dpi=120)
 
 
+def plot_resolution(data: dict, t_min: float = 25.0):
+    """results/static_angles_dx.png and a Markdown table on stdout: for each Young angle and wall
+    average (variant S), the last-quarter angle of the two starts against Δx. The midpoint is the
+    equilibrium estimate, the gap between the starts the band in which the drop can still rest
+    (how far the run is from one equilibrium, or how much the discrete wall pins the line)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    groups = {}
+    for c in data["cases"]:
+        if (c["t_end"] >= t_min and c["variant"] == "S" and c["contact_line"] == "smooth_image"
+                and c.get("wall_pressure") == "traction" and c.get("h_factor", 1.0) == 1.0 and c["failed"] is None):
+            key = (c["angle_young"], c.get("wall_average", "shepard"), round(1 / c["dx"]))
+            groups.setdefault(key, {})[c["start"]] = c
+    angles = sorted({k[0] for k in groups})
+    fig, axes = plt.subplots(1, len(angles), figsize=(3.6 * len(angles), 3.4), sharey=True)
+    print("| Young | wall average | 1/Δx | rectangle | other start | midpoint − Young | gap | wall time per run |")
+    print("|---|---|---|---|---|---|---|---|")
+    for (young, average, inv), starts in sorted(groups.items()):
+        if len(starts) != 2:
+            continue
+        lo, hi = sorted(c["angle"] - young for c in starts.values())
+        other = next(c for k, c in starts.items() if k != "rectangle")
+        mid = (lo + hi) / 2
+        colour, shift = ("tab:green", 0.0006) if average == "mirror" else ("tab:blue", -0.0006)
+        ax = axes[angles.index(young)]
+        ax.errorbar(1 / inv + shift, mid, yerr=[[mid - lo], [hi - mid]], color=colour, marker="o", capsize=3,
+                    label={"mirror": "mirror point (default)", "shepard": "Shepard"}[average] if inv == 20 else None)
+        cost = np.mean([c["wall_time_s"] for c in starts.values()])
+        print(f"| {young}° | {average} | {inv} | {starts['rectangle']['angle']:.2f}° | {other['angle']:.2f}° "
+              f"({other['start']}) | {mid:+.2f}° | {hi - lo:.2f}° | {cost:.0f} s |")
+    quiet = OUT.with_name("mirror_point.json")  # the 90° mirror drops: one start, the 2 × 1 box, t = 16
+    if quiet.exists() and 90 in angles:
+        runs = [c for c in json.loads(quiet.read_text())["cases"].values()
+                if c["scene_keywords"] == {"wall_average": "mirror"}]
+        for c in sorted(runs, key=lambda c: c["inv_dx"]):
+            axes[angles.index(90)].scatter(1 / c["inv_dx"], c["angle_last_quarter"] - 90, color="tab:green",
+                                           marker="^", label="mirror, 2 × 1 box, t = 16" if c["inv_dx"] == 20 else None)
+            print(f"| 90° | mirror, 2 × 1 box, t = 16 | {c['inv_dx']} | {c['angle_last_quarter']:.2f}° | – | "
+                  f"{c['angle_last_quarter'] - 90:+.2f}° (one start) | – | {c['wall_s']:.0f} s |")
+    for ax, young in zip(axes, angles):
+        ax.axhline(0, color="k", lw=0.8)
+        ax.axhspan(-2, 2, color="0.92", zorder=0)  # the 2° goal
+        ax.set(xlabel="Δx", title=f"Young {young}°", xlim=(0, 0.06))
+        ax.legend(fontsize=7)
+    axes[0].set_ylabel("θ − θ_Young (deg)")
+    fig.suptitle("static angles, wall stress S: midpoint of the two starts (bar: the two starts), "
+                 "last quarter of t = 30, 3 × 1.5 box", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(OUT.with_name("static_angles_dx.png"), dpi=120)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--dx", type=int, nargs="+", default=[20], help="1/dx values")
@@ -129,10 +183,14 @@ def main():
     ap.add_argument("--wall-average", default="shepard", choices=["shepard", "mirror"],
                     help="where the walls' fields are averaged from (Model.wall_average)")
     ap.add_argument("--plot", action="store_true", help="only draw results/static_angles_long.png from the JSON")
+    ap.add_argument("--plot-dx", action="store_true", help="only draw results/static_angles_dx.png from the JSON and "
+                    "print its table")
     args = ap.parse_args()
     data = json.loads(OUT.read_text()) if OUT.exists() else {"cases": []}
     if args.plot:
         return plot_long_runs(data)
+    if args.plot_dx:
+        return plot_resolution(data)
     data["machine"] = f"{platform.processor() or platform.machine()}, {platform.system()}"
     for inv, contact_line, rule in ((i, c, r) for i in args.dx for c in args.contact_lines for r in args.wall_pressures):
         for variant in args.variants:
