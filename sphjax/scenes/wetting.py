@@ -136,8 +136,10 @@ def sessile_drop(**kwargs):
                               fluid around each wall particle's mirror point in the wall surface,
                               or "shepard", from the fluid around the wall particle itself
                               (`Model.wall_average`; the mirror point keeps the 90° contact line
-                              10³× quieter than the original method and the angles within 1° of
-                              Young at Δx = 1/20, experiments/README.md);
+                              10³× quieter than the original method at Δx = 1/20 — 30–40× at
+                              1/40, where bursts recur — and the angles within 1° of Young at
+                              Δx = 1/20 and 1/30 (at 1/40: 60° and 90° run, +0.5°, −0.3°),
+                              experiments/README.md);
       no_slip=True            no-slip (True) or free-slip walls;
       dtype="float64", dt=None (from the criteria), dt_factor=1.0, chi=None, chi_factor=4.0,
       sound_speed=None, delta=0.01 (admissible density variation for the sound speed).
