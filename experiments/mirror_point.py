@@ -15,9 +15,9 @@ of earlier invocations (``--cases`` merges). Its "patch_study" is what an earlie
 script measured by patching one or two of the three averages at a time
 (``git show 898b28b:experiments/mirror_point.py``): all three have to come from the mirror point.
 
-    python experiments/mirror_point.py                          # ~1.5 hours on 2 cores
+    python experiments/mirror_point.py                          # ~2 hours on 2 cores
     python experiments/mirror_point.py --cases mirror_90 S_90   # some, merged into the JSON
-    python experiments/mirror_point.py --cases mirror_90_dx40 none_90_dx40   # Δx = 1/40
+    python experiments/mirror_point.py --cases mirror_90_dx40 none_90_dx40 mirror_chi8_90_dx40   # Δx = 1/40
     python experiments/mirror_point.py --case mirror_90         # one case in this process, printed
 """
 from __future__ import annotations
@@ -37,7 +37,8 @@ MIRROR = {"wall_average": "mirror"}
 S = {"wall_average": "shepard"}
 C = {"wall_stress": "C", "wall_average": "shepard"}
 NONE = {"contact_line": "none", "wall_average": "shepard"}
-TREATMENTS = {"mirror": MIRROR, "S": S, "C": C, "none": NONE}
+MIRROR_CHI8 = {"wall_average": "mirror", "chi_factor": 8.0}  # twice the background pressure: the 1/40 bursts
+TREATMENTS = {"mirror": MIRROR, "S": S, "C": C, "none": NONE, "mirror_chi8": MIRROR_CHI8}
 # name: (1/dx, scene keywords); all: 90°, the 2 × 1 channel, rectangle start, t = 16
 CASES = {f"{name}_90" + ("" if inv_dx == 20 else f"_dx{inv_dx}"): (inv_dx, kw)
          for inv_dx in (20, 30, 40) for name, kw in TREATMENTS.items()}
