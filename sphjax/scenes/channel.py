@@ -11,6 +11,7 @@ list does not crowd the walls together).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import jax.numpy as jnp
 import numpy as np
@@ -18,7 +19,7 @@ import numpy as np
 from ..model import Domain
 from .base import lattice, wall_mirror_from_distance
 
-__all__ = ["wall_rows", "cells", "walled_channel", "channel_wall_mirror"]
+__all__ = ["wall_rows", "cells", "Channel", "walled_channel"]
 
 
 def wall_rows(h_factor: float) -> int:
@@ -35,10 +36,23 @@ def cells(name: str, length: float, dx: float) -> int:
     return int(round(n))
 
 
-def walled_channel(box_width: float, box_height: float, dx: float, h_factor: float):
-    """Fluid lattice, wall particles (bottom and top) and the `Domain` of a walled channel.
+class Channel(NamedTuple):
+    """The particles and geometry of a walled channel (`walled_channel`)."""
 
-    Returns ``(fluid[Nf, 2], walls[Nw, 2], domain, rows)``.
+    fluid: np.ndarray  # [Nf, 2] fluid lattice
+    walls: np.ndarray  # [Nw, 2] wall particles, bottom rows then top rows
+    domain: Domain
+    rows: int  # wall rows per wall, ceil(3h/dx)
+    lid_y: float  # the top wall's surface, ny·dx
+    wall_mirror: np.ndarray  # [Nw, 2] 2 d_w n_w of each wall particle (`Particles.wall_mirror`)
+
+
+def walled_channel(box_width: float, box_height: float, dx: float, h_factor: float) -> Channel:
+    """Fluid lattice, wall particles (bottom and top), `Domain` and wall mirror offsets of a walled channel.
+
+    The mirror offset of a wall particle is the vector to its image in the surface of its own wall,
+    y = 0 below the fluid and y = lid_y above (`wall_mirror_from_distance` with the channel's solid,
+    φ = max(−y, y − lid_y)).
     """
     nx = cells("box_width", box_width, dx)
     ny = cells("box_height", box_height, dx)
@@ -48,16 +62,12 @@ def walled_channel(box_width: float, box_height: float, dx: float, h_factor: flo
                          f"(6 h + dx = {(6 * h_factor + 1) * dx:.4g})")
     if ny < 2:
         raise ValueError(f"box_height={box_height} must hold at least 2 rows of dx={dx}")
-    fluid = lattice((0.0, 0.0), (nx * dx, ny * dx), dx)
+    lid_y = ny * dx
+    fluid = lattice((0.0, 0.0), (nx * dx, lid_y), dx)
     bottom = lattice((0.0, -rows * dx), (nx * dx, 0.0), dx)
-    top = lattice((0.0, ny * dx), (nx * dx, (ny + rows) * dx), dx)
+    top = lattice((0.0, lid_y), (nx * dx, lid_y + rows * dx), dx)
     margin = 3.0 * h_factor * dx
-    domain = Domain((0.0, -rows * dx - margin), (nx * dx, ny * dx + rows * dx + margin), (True, False))
-    return fluid, np.concatenate([bottom, top]), domain, rows
-
-
-def channel_wall_mirror(walls, lid_y: float):
-    """2 d_w n_w of each wall particle of `walled_channel` (``Particles.wall_mirror``): the vector to
-    its mirror image in the surface of its own wall, y = 0 below the fluid, y = ``lid_y`` above
-    (`wall_mirror_from_distance` with the channel's solid, φ = max(−y, y − lid_y))."""
-    return wall_mirror_from_distance(walls, lambda x: jnp.maximum(-x[1], x[1] - lid_y))
+    domain = Domain((0.0, -rows * dx - margin), (nx * dx, lid_y + rows * dx + margin), (True, False))
+    walls = np.concatenate([bottom, top])
+    mirror = wall_mirror_from_distance(walls, lambda x: jnp.maximum(-x[1], x[1] - lid_y))
+    return Channel(fluid, walls, domain, rows, lid_y, mirror)

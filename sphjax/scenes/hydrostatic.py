@@ -9,7 +9,7 @@ import numpy as np
 from scipy import optimize
 
 from .base import assemble, check_kwargs, require_positive, sigma_matrix
-from .channel import cells, channel_wall_mirror, walled_channel
+from .channel import walled_channel
 
 __all__ = ["hydrostatic_column"]
 
@@ -86,19 +86,19 @@ def hydrostatic_column(**kwargs):
     if kw["start"] not in ("hydrostatic", "uniform"):
         raise ValueError(f"hydrostatic_column: start must be 'hydrostatic' or 'uniform', got {kw['start']!r}")
     dx, depth = kw["dx"], kw["depth"]
-    fluid, walls, domain, rows = walled_channel(kw["box_width"], depth, dx, kw["h_factor"])
-    n_rows = cells("depth", depth, dx)
-    position = np.concatenate([fluid, walls])
-    n_f = len(fluid)
+    channel = walled_channel(kw["box_width"], depth, dx, kw["h_factor"])
+    n_rows = round(channel.lid_y / dx)
+    position = np.concatenate([channel.fluid, channel.walls])
+    n_f = len(channel.fluid)
     is_wall = np.arange(len(position)) >= n_f
     phase = np.where(is_wall, 1, 0)
     scene = assemble(
-        name="hydrostatic_column", kwargs=kwargs, position=position, phase=phase, is_wall=is_wall, domain=domain,
+        name="hydrostatic_column", kwargs=kwargs, position=position, phase=phase, is_wall=is_wall, domain=channel.domain,
         dx=dx, h_factor=kw["h_factor"], rho0=[kw["rho"]], eta=[kw["eta"]], sigma=sigma_matrix(1, True),
         gravity=(0.0, -g), length=depth, height=depth, delta=kw["delta"], chi_factor=kw["chi_factor"],
         chi=kw["chi"], sound_speed=kw["sound_speed"], dt=kw["dt"], dt_factor=kw["dt_factor"], dtype=kw["dtype"],
         no_slip=kw["no_slip"], wall_average=kw["wall_average"],
-        wall_mirror=channel_wall_mirror(walls, n_rows * dx))
+        wall_mirror=channel.wall_mirror)
     rho0, p0, chi = kw["rho"], float(scene.params.p0), float(scene.params.chi)
     gamma = scene.model.gamma
     y_rows, rho_rows, rho_b, rho_t = _hydrostatic_profile(n_rows, dx, rho0, p0, g, gamma)
@@ -106,20 +106,20 @@ def hydrostatic_column(**kwargs):
     def tait(r):
         return p0 * ((r / rho0) ** gamma - 1.0) + chi
 
-    info = {"wall_y": 0.0, "lid_y": n_rows * dx, "depth": depth, "g": g, "wall_rows": rows,
+    info = {"wall_y": 0.0, "lid_y": channel.lid_y, "depth": depth, "g": g, "wall_rows": channel.rows,
             "start": kw["start"], "t_end": 1.0,
             "theory": {"pressure_slope": -rho0 * g, "p_top": tait(rho_t), "p_bottom": tait(rho_b),
                        "rho_top": rho_t, "rho_bottom": rho_b}}
     scene.info.update(info)
     if kw["start"] == "uniform":
         return scene
-    row = np.floor(fluid[:, 1] / dx).astype(int)
+    row = np.floor(channel.fluid[:, 1] / dx).astype(int)
     pos = position.copy()
     pos[:n_f, 1] = y_rows[row]
     # Walls stay on the lattice; the density sum counts them as compressed like the fluid they
     # touch (`physics.density.wall_compression`, from their pressure), so start them at the
     # pressure of the fluid beside them.
-    rho = np.concatenate([rho_rows[row], np.where(walls[:, 1] < 0, rho_b, rho_t)])
+    rho = np.concatenate([rho_rows[row], np.where(channel.walls[:, 1] < 0, rho_b, rho_t)])
     state = scene.state
     ftype = state.position.dtype
     state = state.replace(position=jnp.asarray(pos, ftype), density=jnp.asarray(rho, ftype),

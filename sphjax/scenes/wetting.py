@@ -13,7 +13,7 @@ import numpy as np
 
 from .. import theory
 from .base import assemble, check_kwargs, require_positive, sigma_matrix
-from .channel import cells, channel_wall_mirror, walled_channel
+from .channel import Channel, walled_channel
 
 __all__ = ["sessile_drop", "spreading_drop", "START_SHAPES"]
 
@@ -55,21 +55,21 @@ def _common_checks(builder: str, kw: dict):
     return _validate_sigmas(builder, kw["sigma_12"], kw["sigma_1w"], kw["sigma_2w"])
 
 
-def _assemble_drop(name: str, kwargs: dict, kw: dict, fluid, walls, domain, in_drop, *, gravity,
+def _assemble_drop(name: str, kwargs: dict, kw: dict, channel: Channel, in_drop, *, gravity,
                    length: float, height: float, info: dict):
-    position = np.concatenate([fluid, walls])
-    n_f = len(fluid)
-    phase = np.concatenate([np.where(in_drop, 0, 1), np.full(len(walls), 2)])
+    position = np.concatenate([channel.fluid, channel.walls])
+    n_f = len(channel.fluid)
+    phase = np.concatenate([np.where(in_drop, 0, 1), np.full(len(channel.walls), 2)])
     is_wall = np.arange(len(position)) >= n_f
     sigma = sigma_matrix(2, True, sigma_12=kw["sigma_12"], sigma_1w=kw["sigma_1w"], sigma_2w=kw["sigma_2w"])
     return assemble(
-        name=name, kwargs=kwargs, position=position, phase=phase, is_wall=is_wall, domain=domain,
+        name=name, kwargs=kwargs, position=position, phase=phase, is_wall=is_wall, domain=channel.domain,
         dx=kw["dx"], h_factor=kw["h_factor"], rho0=[kw["rho_drop"], kw["rho_ambient"]],
         eta=[kw["eta_drop"], kw["eta_ambient"]], sigma=sigma, gravity=gravity, length=length,
         height=height, delta=kw["delta"], chi_factor=kw["chi_factor"], chi=kw["chi"],
         sound_speed=kw["sound_speed"], dt=kw["dt"], dt_factor=kw["dt_factor"], dtype=kw["dtype"],
         contact_line=kw["contact_line"], wall_stress=kw["wall_stress"], wall_pressure=kw["wall_pressure"],
-        wall_average=kw["wall_average"], wall_mirror=channel_wall_mirror(walls, info["lid_y"]),
+        wall_average=kw["wall_average"], wall_mirror=channel.wall_mirror,
         no_slip=kw["no_slip"], info=info)
 
 
@@ -174,8 +174,8 @@ def sessile_drop(**kwargs):
     if w < dx or hgt < dx:
         raise ValueError(f"sessile_drop: the {start} start ({w:.4g} × {hgt:.4g}) must be at least dx={dx} in each direction")
 
-    fluid, walls, domain, rows = walled_channel(box_width, box_height, dx, kw["h_factor"])
-    in_drop, centre_x = _rectangle_mask(fluid, dx, box_width / 2, w, hgt)
+    channel = walled_channel(box_width, box_height, dx, kw["h_factor"])
+    in_drop, centre_x = _rectangle_mask(channel.fluid, dx, box_width / 2, w, hgt)
     n_drop = int(in_drop.sum())
     area = n_drop * dx**2
     cap = theory.circular_cap(area, young)
@@ -183,11 +183,11 @@ def sessile_drop(**kwargs):
         raise ValueError(f"sessile_drop: the equilibrium cap ({cap['max_width']:.4g} wide, {cap['height']:.4g} high "
                          f"at θ = {young:.4g}°) does not fit box_width={box_width}, box_height={box_height} "
                          f"with a kernel cutoff to spare")
-    info = {"wall_y": 0.0, "lid_y": cells("box_height", box_height, dx) * dx, "area": area, "n_drop": n_drop,
+    info = {"wall_y": 0.0, "lid_y": channel.lid_y, "area": area, "n_drop": n_drop,
             "young_angle": young, "theory": cap,
-            "centre_x": centre_x, "t_end": 7.0, "wall_rows": rows, "start": start,
+            "centre_x": centre_x, "t_end": 7.0, "wall_rows": channel.rows, "start": start,
             "observables": _shape_observables()}
-    return _assemble_drop("sessile_drop", kwargs, kw, fluid, walls, domain, in_drop, gravity=(0.0, 0.0),
+    return _assemble_drop("sessile_drop", kwargs, kw, channel, in_drop, gravity=(0.0, 0.0),
                           length=cap["R"], height=0.0, info=info)
 
 
@@ -239,9 +239,9 @@ def spreading_drop(**kwargs):
                          f"(2 R0 + two cutoffs) and box_height={box_height} (R0 + a cutoff)")
     g = eotvos * kw["sigma_12"] / (delta_rho * radius**2) if eotvos > 0 else 0.0
 
-    fluid, walls, domain, rows = walled_channel(box_width, box_height, dx, kw["h_factor"])
+    channel = walled_channel(box_width, box_height, dx, kw["h_factor"])
     centre_x = box_width / 2
-    in_drop = (fluid[:, 0] - centre_x) ** 2 + fluid[:, 1] ** 2 < radius**2
+    in_drop = (channel.fluid[:, 0] - centre_x) ** 2 + channel.fluid[:, 1] ** 2 < radius**2
     n_drop = int(in_drop.sum())
     area = n_drop * dx**2
     if eotvos > 0:
@@ -250,10 +250,10 @@ def spreading_drop(**kwargs):
         cap = theory.circular_cap(math.pi * radius**2 / 2, young)
         ref = {"height": cap["height"], "half_width": cap["half_width"], "apex_curvature": 1.0 / cap["R"],
                "area": math.pi * radius**2 / 2}
-    info = {"wall_y": 0.0, "lid_y": cells("box_height", box_height, dx) * dx, "area": area, "n_drop": n_drop,
+    info = {"wall_y": 0.0, "lid_y": channel.lid_y, "area": area, "n_drop": n_drop,
             "radius": radius,
             "radius_discrete": math.sqrt(2 * area / math.pi), "eotvos": eotvos, "g": g,
             "young_angle": young, "theory": ref, "e0": theory.cap_height_small_eotvos(radius, young),
-            "centre_x": centre_x, "t_end": 10.0, "wall_rows": rows, "observables": _shape_observables()}
-    return _assemble_drop("spreading_drop", kwargs, kw, fluid, walls, domain, in_drop, gravity=(0.0, -g),
+            "centre_x": centre_x, "t_end": 10.0, "wall_rows": channel.rows, "observables": _shape_observables()}
+    return _assemble_drop("spreading_drop", kwargs, kw, channel, in_drop, gravity=(0.0, -g),
                           length=radius, height=box_height, info=info)
