@@ -8,6 +8,7 @@ quarter of the run. Writes experiments/results/static_angles.json (appending/ove
     python experiments/static_angles.py --dx 20 --variants B --angles 60 120 --wall-pressures traction adami
     python experiments/static_angles.py --dx 20 30 --variants S C --angles 120 60 --t-end 30   # equilibria
     python experiments/static_angles.py --dx 20 30 --variants S --angles 120 60 --t-end 30 --wall-average mirror
+    python experiments/static_angles.py --dx 20 --variants S --angles 120 60 --t-end 30 --wall-average mirror --chi-factor 8
     python experiments/static_angles.py --plot      # results/static_angles_long.png from the JSON
     python experiments/static_angles.py --plot-dx   # results/static_angles_dx.png: the angles against Δx
 """
@@ -39,9 +40,9 @@ def _key(case: dict) -> tuple:
 
 def run_case(angle: int, variant: str, start: str, dx: float, t_end: float, contact_line: str = "smooth_image",
              no_slip: bool = True, wall_pressure: str = "traction", h_factor: float = 1.0,
-             wall_average: str = "shepard") -> dict:
+             wall_average: str = "shepard", chi_factor: float = CHI_FACTOR) -> dict:
     s1w, s2w = WALL_TENSIONS[angle]
-    scene = sphjax.scenes.sessile_drop(sigma_1w=s1w, sigma_2w=s2w, dx=dx, start=start, chi_factor=CHI_FACTOR,
+    scene = sphjax.scenes.sessile_drop(sigma_1w=s1w, sigma_2w=s2w, dx=dx, start=start, chi_factor=chi_factor,
                                        wall_stress=variant, contact_line=contact_line, no_slip=no_slip,
                                        wall_pressure=wall_pressure, h_factor=h_factor, wall_average=wall_average,
                                        box_width=3.0, box_height=1.5)  # room for the tall and flat starts
@@ -57,7 +58,7 @@ def run_case(angle: int, variant: str, start: str, dx: float, t_end: float, cont
     ke = h["kinetic_energy"][:, 0]
     return {
         "angle_young": angle, "variant": variant, "contact_line": contact_line, "start": start,
-        "no_slip": no_slip, "chi_factor": CHI_FACTOR, "wall_pressure": wall_pressure, "h_factor": h_factor,
+        "no_slip": no_slip, "chi_factor": chi_factor, "wall_pressure": wall_pressure, "h_factor": h_factor,
         "wall_average": wall_average,
         "dx": dx, "t_end": float(h["t"][-1]), "failed": failed,
         "angle": float(np.mean(h["contact_angle"][late])), "angle_std": float(np.std(h["contact_angle"][late])),
@@ -89,6 +90,7 @@ def plot_long_runs(data: dict, t_min: float = 25.0):
         inv, h = round(1 / c["dx"]), c.get("h_factor", 1.0)
         kernel = "" if h == 1.0 else f" h={h:g}Δx"
         mirror = " mirror" if c.get("wall_average") == "mirror" else ""
+        kernel += "" if c["chi_factor"] == CHI_FACTOR else f" χ×{c['chi_factor'] / CHI_FACTOR:g}"
         ax.plot(c["history"]["t"][1:], c["history"]["angle"][1:], color=colours.get(c["variant"] + mirror, "k"),
                 ls="--" if kernel else {20: ":", 30: "-."}.get(inv, "-"), lw=1.2,
                 label=f"{c['variant']} 1/{inv}{kernel}{mirror} {c['start']}")
@@ -127,22 +129,26 @@ def plot_resolution(data: dict, t_min: float = 25.0):
     for c in data["cases"]:
         if (c["t_end"] >= t_min and c["variant"] == "S" and c["contact_line"] == "smooth_image"
                 and c.get("wall_pressure") == "traction" and c.get("h_factor", 1.0) == 1.0 and c["failed"] is None):
-            key = (c["angle_young"], c.get("wall_average", "shepard"), round(1 / c["dx"]))
+            key = (c["angle_young"], c.get("wall_average", "shepard"), c["chi_factor"], round(1 / c["dx"]))
             groups.setdefault(key, {})[c["start"]] = c
     angles = sorted({k[0] for k in groups})
     fig, axes = plt.subplots(1, len(angles), figsize=(3.6 * len(angles), 3.4), sharey=True)
     print("| Young | wall average | 1/Δx | rectangle | other start | midpoint − Young | gap | wall time per run |")
     print("|---|---|---|---|---|---|---|---|")
-    for (young, average, inv), starts in sorted(groups.items()):
+    for (young, average, chi_factor, inv), starts in sorted(groups.items()):
         if len(starts) != 2:
             continue
         lo, hi = sorted(c["angle"] - young for c in starts.values())
         other = next(c for k, c in starts.items() if k != "rectangle")
         mid = (lo + hi) / 2
-        colour, shift = ("tab:green", 0.0006) if average == "mirror" else ("tab:blue", -0.0006)
+        colour, shift, label = {("mirror", CHI_FACTOR): ("tab:green", 0.0006, "mirror point (default)"),
+                                ("shepard", CHI_FACTOR): ("tab:blue", -0.0006, "Shepard"),
+                                ("mirror", 2 * CHI_FACTOR): ("tab:purple", 0.0012, "mirror point, χ × 2")}[
+            (average, chi_factor)]
         ax = axes[angles.index(young)]
         ax.errorbar(1 / inv + shift, mid, yerr=[[mid - lo], [hi - mid]], color=colour, marker="o", capsize=3,
-                    label={"mirror": "mirror point (default)", "shepard": "Shepard"}[average] if inv == 20 else None)
+                    label=label if inv == 20 else None)
+        average += "" if chi_factor == CHI_FACTOR else f", χ × {chi_factor / CHI_FACTOR:g}"
         cost = np.mean([c["wall_time_s"] for c in starts.values()])
         print(f"| {young}° | {average} | {inv} | {starts['rectangle']['angle']:.2f}° | {other['angle']:.2f}° "
               f"({other['start']}) | {mid:+.2f}° | {hi - lo:.2f}° | {cost:.0f} s |")
@@ -182,6 +188,8 @@ def main():
                     "jump is 3–5 %% low there, experiments/README.md)")
     ap.add_argument("--wall-average", default="shepard", choices=["shepard", "mirror"],
                     help="where the walls' fields are averaged from (Model.wall_average)")
+    ap.add_argument("--chi-factor", type=float, default=CHI_FACTOR,
+                    help=f"background pressure χ as a multiple of the flat interface's dip (default {CHI_FACTOR:g})")
     ap.add_argument("--plot", action="store_true", help="only draw results/static_angles_long.png from the JSON")
     ap.add_argument("--plot-dx", action="store_true", help="only draw results/static_angles_dx.png from the JSON and "
                     "print its table")
@@ -198,11 +206,11 @@ def main():
                 for start in args.starts:
                     start = OTHER_START[angle] if start == "other" else start
                     case = run_case(angle, variant, start, 1.0 / inv, args.t_end, contact_line, not args.free_slip, rule,
-                                    args.h_factor, args.wall_average)
+                                    args.h_factor, args.wall_average, args.chi_factor)
                     data = json.loads(OUT.read_text()) if OUT.exists() else data  # other runs may have written
                     data["cases"] = [c for c in data["cases"] if _key(c) != _key(case)] + [case]
                     OUT.write_text(json.dumps(data, indent=1))
-                    print(f"1/dx={inv} h/dx={args.h_factor:g} {args.wall_average} {contact_line}/{variant}/{rule} {'free' if args.free_slip else 'no'}-slip "
+                    print(f"1/dx={inv} h/dx={args.h_factor:g} χ_factor={args.chi_factor:g} {args.wall_average} {contact_line}/{variant}/{rule} {'free' if args.free_slip else 'no'}-slip "
                           f"θ_Y={angle} start={start}: "
                           f"θ = {case['angle']:.2f} ± {case['angle_std']:.2f}  KE={case['ke_drop_late']:.2e}  "
                           f"({case['wall_time_s']:.0f} s){'  FAILED' if case['failed'] else ''}", flush=True)
