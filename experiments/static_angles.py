@@ -154,13 +154,15 @@ def plot_resolution(data: dict, t_min: float = 25.0):
               f"({other['start']}) | {mid:+.2f}° | {hi - lo:.2f}° | {cost:.0f} s |")
     quiet = OUT.with_name("mirror_point.json")  # the 90° mirror drops: one start, the 2 × 1 box, t = 16
     if quiet.exists() and 90 in angles:
-        runs = [c for c in json.loads(quiet.read_text())["cases"].values()
-                if c["scene_keywords"] == {"wall_average": "mirror"}]
-        for c in sorted(runs, key=lambda c: c["inv_dx"]):
-            axes[angles.index(90)].scatter(1 / c["inv_dx"], c["angle_last_quarter"] - 90, color="tab:green",
-                                           marker="^", label="mirror, 2 × 1 box, t = 16" if c["inv_dx"] == 20 else None)
-            print(f"| 90° | mirror, 2 × 1 box, t = 16 | {c['inv_dx']} | {c['angle_last_quarter']:.2f}° | – | "
-                  f"{c['angle_last_quarter'] - 90:+.2f}° (one start) | – | {c['wall_s']:.0f} s |")
+        cases = json.loads(quiet.read_text())["cases"].values()
+        for chi_factor, colour, name in ((CHI_FACTOR, "tab:green", "mirror"), (2 * CHI_FACTOR, "tab:purple", "mirror, χ × 2")):
+            keywords = {"wall_average": "mirror"} if chi_factor == CHI_FACTOR else {"wall_average": "mirror",
+                                                                                   "chi_factor": chi_factor}
+            for c in sorted((c for c in cases if c["scene_keywords"] == keywords), key=lambda c: c["inv_dx"]):
+                axes[angles.index(90)].scatter(1 / c["inv_dx"], c["angle_last_quarter"] - 90, color=colour, marker="^",
+                                               label=f"{name}, 2 × 1 box, t = 16" if c["inv_dx"] == 20 else None)
+                print(f"| 90° | {name}, 2 × 1 box, t = 16 | {c['inv_dx']} | {c['angle_last_quarter']:.2f}° | – | "
+                      f"{c['angle_last_quarter'] - 90:+.2f}° (one start) | – | {c['wall_s']:.0f} s |")
     for ax, young in zip(axes, angles):
         ax.axhline(0, color="k", lw=0.8)
         ax.axhspan(-2, 2, color="0.92", zorder=0)  # the 2° goal
