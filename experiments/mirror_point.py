@@ -6,9 +6,12 @@ itself, each blurred along the wall over the kernel's disc (experiments/README.m
 kinetic energy at 90° is"). ``wall_average="mirror"`` takes all of them, and the ghost velocity,
 from the fluid around its mirror point x_w + 2 d_w n_w (`walls.wall_neighbours`). This script
 runs the 90° sessile drop (σʷ = 0, rectangle start, the 2 × 1 channel, t = 16) with both, with
-the paper's C and with the original method, and records the kinetic energy, the angle and the
-steps of the contact line (a drop of the base width by more than Δx/2 between records). The
-60° and 120° equilibria are `static_angles.py --wall-average mirror`.
+the paper's C and with the original method, next to Fig. 5's symmetric reference (cases
+``free*``: a free drop of twice the area in a periodic 2 × 2 box, its KE halved). It records the
+kinetic energy, the angle, the steps of the contact line (a drop of the base width by more than
+Δx/2 between records) and, to locate bursts, at every record the fastest fluid particle
+(x, y, phase, speed) and the drop's kinetic energy within 3h of the wall. The 60° and 120°
+equilibria are `static_angles.py --wall-average mirror`.
 
 Each case runs in a process of its own, two at a time; results/mirror_point.json keeps the cases
 of earlier invocations (``--cases`` merges). Its "patch_study" is what an earlier version of this
@@ -18,6 +21,7 @@ script measured by patching one or two of the three averages at a time
     python experiments/mirror_point.py                          # ~2 hours on 2 cores
     python experiments/mirror_point.py --cases mirror_90 S_90   # some, merged into the JSON
     python experiments/mirror_point.py --cases mirror_90_dx40 none_90_dx40 mirror_chi8_90_dx40   # Δx = 1/40
+    python experiments/mirror_point.py --cases free free_dx30 free_dx40 free_chi8_dx40   # the free drop
     python experiments/mirror_point.py --case mirror_90         # one case in this process, printed
 """
 from __future__ import annotations
@@ -42,15 +46,59 @@ TREATMENTS = {"mirror": MIRROR, "S": S, "C": C, "none": NONE, "mirror_chi8": MIR
 # name: (1/dx, scene keywords); all: 90°, the 2 × 1 channel, rectangle start, t = 16
 CASES = {f"{name}_90" + ("" if inv_dx == 20 else f"_dx{inv_dx}"): (inv_dx, kw)
          for inv_dx in (20, 30, 40) for name, kw in TREATMENTS.items()}
+# the symmetric reference of Fig. 5: a free drop of twice the sessile drop's area in a periodic
+# 2 × 2 box (its half is the 90° drop with a symmetry plane for a wall); its KE is halved
+FREE = {"free": {"scene": "periodic_drop"}, "free_chi8": {"scene": "periodic_drop", "chi_factor": 8.0}}
+CASES.update({name + ("" if inv_dx == 20 else f"_dx{inv_dx}"): (inv_dx, kw)
+              for inv_dx in (20, 30, 40) for name, kw in FREE.items()})
 T_END = 16.0
+
+
+def fastest_particle(state, scene):
+    """[x, y, phase, |v|] of the fastest fluid particle."""
+    import jax.numpy as jnp
+    speed = jnp.where(scene.particles.is_wall, -1.0, jnp.linalg.norm(state.velocity, axis=-1))
+    i = jnp.argmax(speed)
+    return jnp.concatenate([state.position[i], jnp.stack([scene.particles.phase[i].astype(speed.dtype), speed[i]])])
+
+
+def drop_ke_near_wall(state, scene):
+    """Σ ½ m |v|² over the drop's particles (phase 0) within 3h of the bottom wall, y < 3h."""
+    import jax.numpy as jnp
+    p, h = scene.particles, scene.model.h
+    near = (p.phase == 0) & ~p.is_wall & (state.position[:, 1] < 3 * h)
+    return jnp.sum(jnp.where(near, 0.5 * p.mass * jnp.sum(state.velocity**2, axis=-1), 0.0))
+
+
+def run_free_drop(inv_dx: int, **kw) -> dict:
+    """The free-drop reference at Δx = 1/inv_dx: drop KE (halved) and the fastest particle."""
+    import sphjax
+    area = sphjax.scenes.sessile_drop(dx=1 / inv_dx).info["area"]
+    scene = sphjax.scenes.periodic_drop(radius=float(np.sqrt(2 * area / np.pi)), box=2.0, dx=1 / inv_dx, **kw)
+    started = time.time()
+    result = sphjax.simulate(scene, T_END, n_records=int(20 * T_END), progress=False,
+                             observables={"fastest": fastest_particle})
+    h = {k: np.asarray(v) for k, v in result.history.items()}
+    t, ke = h["t"], 0.5 * h["kinetic_energy"][:, 0]
+    last = t >= 0.75 * T_END
+    return {"inv_dx": inv_dx, "scene": "periodic_drop", "scene_keywords": {"radius": scene.info["radius"], "box": 2.0, **kw},
+            "t_end": T_END, "wall_s": time.time() - started, "base_steps": [],
+            "ke_t5_8": float(ke[(t >= 5) & (t <= 8)].mean()), "ke_t_ge_10": float(ke[t >= 10].mean()),
+            "ke_last_quarter": float(ke[last].mean()), "angle_last_quarter": None,
+            "angle_last_quarter_std": None, "t": t.tolist(), "ke": ke.tolist(),
+            "ke_ambient": (0.5 * h["kinetic_energy"][:, 1]).tolist(), "fastest_xy_phase_speed": h["fastest"].tolist(),
+            "centre": list(scene.info["centre"])}
 
 
 def run_case(name: str) -> dict:
     import sphjax
     inv_dx, kw = CASES[name]
+    if kw.get("scene") == "periodic_drop":
+        return run_free_drop(inv_dx, **{k: v for k, v in kw.items() if k != "scene"})
     scene = sphjax.scenes.sessile_drop(dx=1 / inv_dx, **kw)
     started = time.time()
-    result = sphjax.simulate(scene, T_END, n_records=int(20 * T_END), progress=False)
+    result = sphjax.simulate(scene, T_END, n_records=int(20 * T_END), progress=False,
+                             observables={"fastest": fastest_particle, "ke_drop_near_wall": drop_ke_near_wall})
     h = {k: np.asarray(v) for k, v in result.history.items()}
     t, ke, a, b = h["t"], h["kinetic_energy"][:, 0], h["contact_angle"], h["base_width"]
     steps = np.flatnonzero(np.diff(b) < -0.5 * scene.model.dx)
@@ -60,7 +108,9 @@ def run_case(name: str) -> dict:
             "ke_t5_8": float(ke[(t >= 5) & (t <= 8)].mean()), "ke_t_ge_10": float(ke[t >= 10].mean()),
             "ke_last_quarter": float(ke[last].mean()), "angle_last_quarter": float(a[last].mean()),
             "angle_last_quarter_std": float(a[last].std()),
-            "t": t.tolist(), "ke": ke.tolist(), "contact_angle": a.tolist(), "base_width": b.tolist()}
+            "t": t.tolist(), "ke": ke.tolist(), "contact_angle": a.tolist(), "base_width": b.tolist(),
+            "ke_ambient": h["kinetic_energy"][:, 1].tolist(), "ke_drop_near_wall": h["ke_drop_near_wall"].tolist(),
+            "fastest_xy_phase_speed": h["fastest"].tolist(), "centre_x": scene.info["centre_x"]}
 
 
 def main():
@@ -84,9 +134,10 @@ def main():
     with ThreadPoolExecutor(args.jobs) as pool:
         for name, case in pool.map(one, sorted(args.cases, key=lambda n: -CASES[n][0])):
             done[name] = dict(case, machine=machine)
+            angle = ("" if case["angle_last_quarter"] is None else
+                     f", angle {case['angle_last_quarter']:.2f}° ± {case['angle_last_quarter_std']:.2f}")
             print(f"{name:16s} steps {len(case['base_steps'])}, KE t∈[5,8] {case['ke_t5_8']:.1e}, t≥10 "
-                  f"{case['ke_t_ge_10']:.1e}, last quarter {case['ke_last_quarter']:.1e}, angle "
-                  f"{case['angle_last_quarter']:.2f}° ± {case['angle_last_quarter_std']:.2f}, {case['wall_s']:.0f} s",
+                  f"{case['ke_t_ge_10']:.1e}, last quarter {case['ke_last_quarter']:.1e}{angle}, {case['wall_s']:.0f} s",
                   flush=True)
     old = json.loads(path.read_text()) if path.exists() else {}  # read late: another invocation may have written
     out = {"what": __doc__.split("\n")[0], "cases": {**old.get("cases", {}), **done},
