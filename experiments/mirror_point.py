@@ -21,7 +21,7 @@ script measured by patching one or two of the three averages at a time
     python experiments/mirror_point.py                          # ~2 hours on 2 cores
     python experiments/mirror_point.py --cases mirror_90 S_90   # some, merged into the JSON
     python experiments/mirror_point.py --cases mirror_90_dx40 none_90_dx40 mirror_chi8_90_dx40   # Δx = 1/40
-    python experiments/mirror_point.py --cases free free_dx30 free_dx40 free_chi8_dx40   # the free drop
+    python experiments/mirror_point.py --cases free free_dx30 free_dx40 free_chi8_dx40 free_h13_dx40   # free drops
     python experiments/mirror_point.py --case mirror_90         # one case in this process, printed
 """
 from __future__ import annotations
@@ -48,7 +48,8 @@ CASES = {f"{name}_90" + ("" if inv_dx == 20 else f"_dx{inv_dx}"): (inv_dx, kw)
          for inv_dx in (20, 30, 40) for name, kw in TREATMENTS.items()}
 # the symmetric reference of Fig. 5: a free drop of twice the sessile drop's area in a periodic
 # 2 × 2 box (its half is the 90° drop with a symmetry plane for a wall); its KE is halved
-FREE = {"free": {"scene": "periodic_drop"}, "free_chi8": {"scene": "periodic_drop", "chi_factor": 8.0}}
+FREE = {"free": {"scene": "periodic_drop"}, "free_chi8": {"scene": "periodic_drop", "chi_factor": 8.0},
+        "free_h13": {"scene": "periodic_drop", "h_factor": 1.3}}  # the wider kernel of the Laplace test
 CASES.update({name + ("" if inv_dx == 20 else f"_dx{inv_dx}"): (inv_dx, kw)
               for inv_dx in (20, 30, 40) for name, kw in FREE.items()})
 T_END = 16.0
@@ -81,7 +82,8 @@ def run_free_drop(inv_dx: int, **kw) -> dict:
     h = {k: np.asarray(v) for k, v in result.history.items()}
     t, ke = h["t"], 0.5 * h["kinetic_energy"][:, 0]
     last = t >= 0.75 * T_END
-    return {"inv_dx": inv_dx, "scene": "periodic_drop", "scene_keywords": {"radius": scene.info["radius"], "box": 2.0, **kw},
+    return {"inv_dx": inv_dx, "scene": "periodic_drop",
+            "scene_keywords": {"radius": scene.info["radius"], "box": 2.0, **kw},
             "t_end": T_END, "wall_s": time.time() - started, "base_steps": [],
             "ke_t5_8": float(ke[(t >= 5) & (t <= 8)].mean()), "ke_t_ge_10": float(ke[t >= 10].mean()),
             "ke_last_quarter": float(ke[last].mean()), "angle_last_quarter": None,

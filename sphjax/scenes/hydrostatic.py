@@ -93,7 +93,8 @@ def hydrostatic_column(**kwargs):
     is_wall = np.arange(len(position)) >= n_f
     phase = np.where(is_wall, 1, 0)
     scene = assemble(
-        name="hydrostatic_column", kwargs=kwargs, position=position, phase=phase, is_wall=is_wall, domain=channel.domain,
+        name="hydrostatic_column", kwargs=kwargs, position=position, phase=phase, is_wall=is_wall,
+        domain=channel.domain,
         dx=dx, h_factor=kw["h_factor"], rho0=[kw["rho"]], eta=[kw["eta"]], sigma=sigma_matrix(1, True),
         gravity=(0.0, -g), length=depth, height=depth, delta=kw["delta"], chi_factor=kw["chi_factor"],
         chi=kw["chi"], sound_speed=kw["sound_speed"], dt=kw["dt"], dt_factor=kw["dt_factor"], dtype=kw["dtype"],
