@@ -175,7 +175,8 @@ def fig7(args):
     and the fit runs on its snapshots; --from-snapshots re-measures those files without running.
     """
     dx = 1.0 / args.dx
-    out = {"dx": dx, "variant": args.variant, "contact_line": args.contact_line, **_machine(), "cases": []}
+    out = {"dx": dx, "variant": args.variant, "contact_line": args.contact_line, "wall_average": args.wall_average,
+           **_machine(), "cases": []}
     if args.replot:
         return plot_fig7(json.loads(_out("paper_fig7.json").read_text()))
     if args.from_snapshots and not args.snapshots:
@@ -189,7 +190,7 @@ def fig7(args):
             wall, steps = meta["stats"].get("wall_time"), meta["stats"].get("steps")
         else:
             scene = sphjax.scenes.spreading_drop(eotvos=eo, dx=dx, wall_stress=args.variant,
-                                                 contact_line=args.contact_line)
+                                                 contact_line=args.contact_line, wall_average=args.wall_average)
             if h5:
                 h5.parent.mkdir(parents=True, exist_ok=True)
             r, wall = _run(scene, args.t_end or scene.info["t_end"], n_records=40, out=h5)
@@ -255,7 +256,7 @@ def main():
     ap.add_argument("--variant", default="S", help="wall-stress variant (the committed Fig. 3–5 used B, "
                     "the same method as C at σʷ = 0; Fig. 7: C and S)")
     ap.add_argument("--wall-average", default="shepard", choices=["shepard", "mirror"],
-                    help="fig345/fig6: Model.wall_average (the committed figures: shepard, the paper's "
+                    help="fig345/fig6/fig7: Model.wall_average (the committed figures: shepard, the paper's "
                          "extrapolation; sessile_drop's default is mirror)")
     ap.add_argument("--contact-line", default="smooth_image", choices=["smooth_image", "image", "none"],
                     help="fig6/fig7: contact-line treatment")
