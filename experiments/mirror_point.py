@@ -71,6 +71,12 @@ def drop_ke_near_wall(state, scene):
     return jnp.sum(jnp.where(near, 0.5 * p.mass * jnp.sum(state.velocity**2, axis=-1), 0.0))
 
 
+def ke_windows(t, ke) -> dict:
+    """The drop KE averaged over the windows every case reports: t ∈ [5, 8], t ≥ 10, the last quarter."""
+    return {"ke_t5_8": float(ke[(t >= 5) & (t <= 8)].mean()), "ke_t_ge_10": float(ke[t >= 10].mean()),
+            "ke_last_quarter": float(ke[t >= 0.75 * T_END].mean())}
+
+
 def run_free_drop(inv_dx: int, **kw) -> dict:
     """The free-drop reference at Δx = 1/inv_dx: drop KE (halved) and the fastest particle."""
     import sphjax
@@ -81,12 +87,10 @@ def run_free_drop(inv_dx: int, **kw) -> dict:
                              observables={"fastest": fastest_particle})
     h = {k: np.asarray(v) for k, v in result.history.items()}
     t, ke = h["t"], 0.5 * h["kinetic_energy"][:, 0]
-    last = t >= 0.75 * T_END
     return {"inv_dx": inv_dx, "scene": "periodic_drop",
             "scene_keywords": {"radius": scene.info["radius"], "box": 2.0, **kw},
-            "t_end": T_END, "wall_s": time.time() - started, "base_steps": [],
-            "ke_t5_8": float(ke[(t >= 5) & (t <= 8)].mean()), "ke_t_ge_10": float(ke[t >= 10].mean()),
-            "ke_last_quarter": float(ke[last].mean()), "angle_last_quarter": None,
+            "t_end": T_END, "wall_s": time.time() - started, "base_steps": [], **ke_windows(t, ke),
+            "angle_last_quarter": None,
             "angle_last_quarter_std": None, "t": t.tolist(), "ke": ke.tolist(),
             "ke_ambient": (0.5 * h["kinetic_energy"][:, 1]).tolist(), "fastest_xy_phase_speed": h["fastest"].tolist(),
             "centre": list(scene.info["centre"])}
@@ -107,8 +111,7 @@ def run_case(name: str) -> dict:
     last = t >= 0.75 * T_END
     return {"inv_dx": inv_dx, "scene_keywords": kw, "young_angle": scene.info["young_angle"], "t_end": T_END,
             "wall_s": time.time() - started, "base_steps": [float(t[i + 1]) for i in steps],
-            "ke_t5_8": float(ke[(t >= 5) & (t <= 8)].mean()), "ke_t_ge_10": float(ke[t >= 10].mean()),
-            "ke_last_quarter": float(ke[last].mean()), "angle_last_quarter": float(a[last].mean()),
+            **ke_windows(t, ke), "angle_last_quarter": float(a[last].mean()),
             "angle_last_quarter_std": float(a[last].std()),
             "t": t.tolist(), "ke": ke.tolist(), "contact_angle": a.tolist(), "base_width": b.tolist(),
             "ke_ambient": h["kinetic_energy"][:, 1].tolist(), "ke_drop_near_wall": h["ke_drop_near_wall"].tolist(),
