@@ -23,6 +23,7 @@ script measured by patching one or two of the three averages at a time
     python experiments/mirror_point.py --cases mirror_90_dx40 none_90_dx40 mirror_chi8_90_dx40   # Δx = 1/40
     python experiments/mirror_point.py --cases free free_dx30 free_dx40 free_chi8_dx40 free_h13_dx40   # free drops
     python experiments/mirror_point.py --case mirror_90         # one case in this process, printed
+    python experiments/mirror_point.py --cases mirror_90_dx30 free_dx30 --t-end 40   # stored as <case>_t40
 """
 from __future__ import annotations
 
@@ -46,8 +47,8 @@ TREATMENTS = {"mirror": MIRROR, "S": S, "C": C, "none": NONE, "mirror_chi8": MIR
 # name: (1/dx, scene keywords); all: 90°, the 2 × 1 channel, rectangle start, t = 16
 CASES = {f"{name}_90" + ("" if inv_dx == 20 else f"_dx{inv_dx}"): (inv_dx, kw)
          for inv_dx in (20, 30, 40) for name, kw in TREATMENTS.items()}
-# the symmetric reference of Fig. 5: a free drop of twice the sessile drop's area in a periodic
-# 2 × 2 box (its half is the 90° drop with a symmetry plane for a wall); its KE is halved
+# the symmetric reference of Fig. 5 (`scenes.symmetric_reference`): a free drop of twice the sessile
+# drop's area in a periodic 2 × 2 box (its half is the 90° drop with a symmetry plane for a wall); its KE is halved
 FREE = {"free": {"scene": "periodic_drop"}, "free_chi8": {"scene": "periodic_drop", "chi_factor": 8.0},
         "free_h13": {"scene": "periodic_drop", "h_factor": 1.3}}  # the wider kernel of the Laplace test
 CASES.update({name + ("" if inv_dx == 20 else f"_dx{inv_dx}"): (inv_dx, kw)
@@ -71,47 +72,48 @@ def drop_ke_near_wall(state, scene):
     return jnp.sum(jnp.where(near, 0.5 * p.mass * jnp.sum(state.velocity**2, axis=-1), 0.0))
 
 
-def ke_windows(t, ke) -> dict:
-    """The drop KE averaged over the windows every case reports: t ∈ [5, 8], t ≥ 10, the last quarter."""
-    return {"ke_t5_8": float(ke[(t >= 5) & (t <= 8)].mean()), "ke_t_ge_10": float(ke[t >= 10].mean()),
-            "ke_last_quarter": float(ke[t >= 0.75 * T_END].mean())}
+def ke_windows(t, ke, t_end: float) -> dict:
+    """The drop KE averaged over the windows every case reports: t ∈ [5, 8], t ≥ 10, the last quarter
+    of the run (t ≥ 0.75 t_end) and, for runs past t = 16, t ∈ [12, 16] (the last quarter of the default run)."""
+    windows = {"ke_t5_8": float(ke[(t >= 5) & (t <= 8)].mean()), "ke_t_ge_10": float(ke[t >= 10].mean()),
+               "ke_last_quarter": float(ke[t >= 0.75 * t_end].mean())}
+    return windows if t_end <= T_END else {**windows, "ke_t12_16": float(ke[(t >= 12) & (t <= 16)].mean())}
 
 
-def run_free_drop(inv_dx: int, **kw) -> dict:
+def run_free_drop(inv_dx: int, t_end: float, **kw) -> dict:
     """The free-drop reference at Δx = 1/inv_dx: drop KE (halved) and the fastest particle."""
     import sphjax
-    area = sphjax.scenes.sessile_drop(dx=1 / inv_dx).info["area"]
-    scene = sphjax.scenes.periodic_drop(radius=float(np.sqrt(2 * area / np.pi)), box=2.0, dx=1 / inv_dx, **kw)
+    scene = sphjax.scenes.symmetric_reference(sphjax.scenes.sessile_drop(dx=1 / inv_dx, **kw))
     started = time.time()
-    result = sphjax.simulate(scene, T_END, n_records=int(20 * T_END), progress=False,
+    result = sphjax.simulate(scene, t_end, n_records=int(20 * t_end), progress=False,
                              observables={"fastest": fastest_particle})
     h = {k: np.asarray(v) for k, v in result.history.items()}
     t, ke = h["t"], 0.5 * h["kinetic_energy"][:, 0]
     return {"inv_dx": inv_dx, "scene": "periodic_drop",
             "scene_keywords": {"radius": scene.info["radius"], "box": 2.0, **kw},
-            "t_end": T_END, "wall_s": time.time() - started, "base_steps": [], **ke_windows(t, ke),
+            "t_end": t_end, "wall_s": time.time() - started, "base_steps": [], **ke_windows(t, ke, t_end),
             "angle_last_quarter": None,
             "angle_last_quarter_std": None, "t": t.tolist(), "ke": ke.tolist(),
             "ke_ambient": (0.5 * h["kinetic_energy"][:, 1]).tolist(), "fastest_xy_phase_speed": h["fastest"].tolist(),
             "centre": list(scene.info["centre"])}
 
 
-def run_case(name: str) -> dict:
+def run_case(name: str, t_end: float = T_END) -> dict:
     import sphjax
     inv_dx, kw = CASES[name]
     if kw.get("scene") == "periodic_drop":
-        return run_free_drop(inv_dx, **{k: v for k, v in kw.items() if k != "scene"})
+        return run_free_drop(inv_dx, t_end, **{k: v for k, v in kw.items() if k != "scene"})
     scene = sphjax.scenes.sessile_drop(dx=1 / inv_dx, **kw)
     started = time.time()
-    result = sphjax.simulate(scene, T_END, n_records=int(20 * T_END), progress=False,
+    result = sphjax.simulate(scene, t_end, n_records=int(20 * t_end), progress=False,
                              observables={"fastest": fastest_particle, "ke_drop_near_wall": drop_ke_near_wall})
     h = {k: np.asarray(v) for k, v in result.history.items()}
     t, ke, a, b = h["t"], h["kinetic_energy"][:, 0], h["contact_angle"], h["base_width"]
     steps = np.flatnonzero(np.diff(b) < -0.5 * scene.model.dx)
-    last = t >= 0.75 * T_END
-    return {"inv_dx": inv_dx, "scene_keywords": kw, "young_angle": scene.info["young_angle"], "t_end": T_END,
+    last = t >= 0.75 * t_end
+    return {"inv_dx": inv_dx, "scene_keywords": kw, "young_angle": scene.info["young_angle"], "t_end": t_end,
             "wall_s": time.time() - started, "base_steps": [float(t[i + 1]) for i in steps],
-            **ke_windows(t, ke), "angle_last_quarter": float(a[last].mean()),
+            **ke_windows(t, ke, t_end), "angle_last_quarter": float(a[last].mean()),
             "angle_last_quarter_std": float(a[last].std()),
             "t": t.tolist(), "ke": ke.tolist(), "contact_angle": a.tolist(), "base_width": b.tolist(),
             "ke_ambient": h["kinetic_energy"][:, 1].tolist(), "ke_drop_near_wall": h["ke_drop_near_wall"].tolist(),
@@ -124,24 +126,28 @@ def main():
     parser.add_argument("--cases", nargs="+", choices=sorted(CASES), default=sorted(CASES),
                         help="run these (default: all) and merge them into the existing JSON")
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--t-end", type=float, default=T_END,
+                        help=f"end time (default {T_END:g}); other end times are stored as <case>_t<t-end>")
     args = parser.parse_args()
     if args.case:
-        print(json.dumps(run_case(args.case)))
+        print(json.dumps(run_case(args.case, args.t_end)))
         return
     from _machine import machine_info, write_results
     path = HERE / "results" / "mirror_point.json"
     machine, done = machine_info(), {}
 
     def one(name):
-        done = subprocess.run([sys.executable, __file__, "--case", name], capture_output=True, text=True, check=True)
-        return name, json.loads(done.stdout.strip().splitlines()[-1])
+        done = subprocess.run([sys.executable, __file__, "--case", name, "--t-end", str(args.t_end)],
+                              capture_output=True, text=True, check=True)
+        stored = name + ("" if args.t_end == T_END else f"_t{args.t_end:g}")
+        return stored, json.loads(done.stdout.strip().splitlines()[-1])
 
     with ThreadPoolExecutor(args.jobs) as pool:
         for name, case in pool.map(one, sorted(args.cases, key=lambda n: -CASES[n][0])):
             done[name] = dict(case, machine=machine)
             angle = ("" if case["angle_last_quarter"] is None else
                      f", angle {case['angle_last_quarter']:.2f}° ± {case['angle_last_quarter_std']:.2f}")
-            print(f"{name:16s} steps {len(case['base_steps'])}, KE t∈[5,8] {case['ke_t5_8']:.1e}, t≥10 "
+            print(f"{name:22s} steps {len(case['base_steps'])}, KE t∈[5,8] {case['ke_t5_8']:.1e}, t≥10 "
                   f"{case['ke_t_ge_10']:.1e}, last quarter {case['ke_last_quarter']:.1e}{angle}, {case['wall_s']:.0f} s",
                   flush=True)
     old = json.loads(path.read_text()) if path.exists() else {}  # read late: another invocation may have written

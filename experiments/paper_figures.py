@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import pathlib
 import platform
 import time
@@ -70,8 +69,7 @@ def fig345(args):
                                            wall_average=args.wall_average)
         runs[method], wall = _run(scene, args.t_end)
         out[method] = {"wall_time_s": wall, "n_particles": scene.particles.n}
-    area = runs["image"].scene.info["area"]
-    free = sphjax.scenes.periodic_drop(radius=math.sqrt(2 * area / math.pi), box=2.0, dx=dx)
+    free = sphjax.scenes.symmetric_reference(runs["image"].scene)
     runs["free"], wall = _run(free, args.t_end)
     out["free"] = {"wall_time_s": wall, "n_particles": free.particles.n}
 

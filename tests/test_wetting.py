@@ -84,6 +84,19 @@ def test_no_equilibrium_angle_is_rejected(sigmas):
         assert name in str(err.value)
 
 
+def test_symmetric_reference_is_a_free_drop_of_twice_the_area_with_the_same_coefficients_and_step():
+    sessile = sessile_drop(dx=1 / 20, sigma_12=2.0, eta_drop=0.3, chi_factor=8.0)
+    free = sphjax.scenes.symmetric_reference(sessile)
+    assert not np.any(np.asarray(free.particles.is_wall))
+    assert free.info["radius"] ** 2 * math.pi == pytest.approx(2 * sessile.info["area"], rel=1e-12)
+    assert free.info["n_drop"] == pytest.approx(2 * sessile.info["n_drop"], rel=0.03)  # a lattice circle
+    for name in ("chi", "p0", "dt", "eta", "rho0"):  # the same sound speed, χ and step
+        np.testing.assert_allclose(getattr(free.params, name), getattr(sessile.params, name), rtol=1e-12, err_msg=name)
+    assert float(free.params.sigma[0, 1]) == 2.0
+    with pytest.raises(ValueError, match="90°"):
+        sphjax.scenes.symmetric_reference(sessile_drop(dx=1 / 20, sigma_1w=0.5))
+
+
 def test_negative_sigma_and_bad_start_are_rejected():
     with pytest.raises(ValueError, match="sigma_2w"):
         sessile_drop(sigma_2w=-0.1)

@@ -1,7 +1,10 @@
 """Scene builders: ``sphjax.scenes.<name>(**kwargs) -> Scene``. Builders never run anything."""
-from .drops import periodic_drop, square_drop
+from .drops import periodic_drop, square_drop, symmetric_reference
 from .hydrostatic import hydrostatic_column
 from .wetting import sessile_drop, spreading_drop
+
+__all__ = ["SCENES", "get", "hydrostatic_column", "periodic_drop", "sessile_drop", "spreading_drop", "square_drop",
+           "symmetric_reference"]
 
 SCENES = {"periodic-drop": periodic_drop, "square-drop": square_drop, "sessile-drop": sessile_drop,
           "spreading-drop": spreading_drop, "hydrostatic-column": hydrostatic_column}
