@@ -24,6 +24,7 @@ script measured by patching one or two of the three averages at a time
     python experiments/mirror_point.py --cases free free_dx30 free_dx40 free_chi8_dx40 free_h13_dx40   # free drops
     python experiments/mirror_point.py --case mirror_90         # one case in this process, printed
     python experiments/mirror_point.py --cases mirror_90_dx30 free_dx30 --t-end 40   # stored as <case>_t40
+    python experiments/mirror_point.py --plot --t-end 40        # results/mirror_point_long.png
 """
 from __future__ import annotations
 
@@ -50,7 +51,8 @@ CASES = {f"{name}_90" + ("" if inv_dx == 20 else f"_dx{inv_dx}"): (inv_dx, kw)
 # the symmetric reference of Fig. 5 (`scenes.symmetric_reference`): a free drop of twice the sessile
 # drop's area in a periodic 2 × 2 box (its half is the 90° drop with a symmetry plane for a wall); its KE is halved
 FREE = {"free": {"scene": "periodic_drop"}, "free_chi8": {"scene": "periodic_drop", "chi_factor": 8.0},
-        "free_h13": {"scene": "periodic_drop", "h_factor": 1.3}}  # the wider kernel of the Laplace test
+        "free_h13": {"scene": "periodic_drop", "h_factor": 1.3},  # the wider kernel of the Laplace test
+        "free_dt05": {"scene": "periodic_drop", "dt_factor": 0.5}}  # half the stable time step
 CASES.update({name + ("" if inv_dx == 20 else f"_dx{inv_dx}"): (inv_dx, kw)
               for inv_dx in (20, 30, 40) for name, kw in FREE.items()})
 T_END = 16.0
@@ -120,6 +122,40 @@ def run_case(name: str, t_end: float = T_END) -> dict:
             "fastest_xy_phase_speed": h["fastest"].tolist(), "centre_x": scene.info["centre_x"]}
 
 
+def plot_long_runs(cases: dict, t_end: float):
+    """results/mirror_point_long.png: the drop KE (top) and the base width (bottom) of the runs to
+    ``t_end``, one column per resolution, with the window means of the whole run in the legend."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    suffix = f"_t{t_end:g}"
+    runs = {name[:-len(suffix)]: c for name, c in cases.items() if name.endswith(suffix)}
+    resolutions = sorted({c["inv_dx"] for c in runs.values()})
+    fig, axes = plt.subplots(2, len(resolutions), figsize=(5 * len(resolutions), 6), sharex=True, squeeze=False,
+                             gridspec_kw={"height_ratios": (2, 1)})
+    styles = {"none": ("tab:red", "-"), "mirror": ("tab:green", "-"), "free": ("k", "-"), "free_chi8": ("0.5", "--"),
+              "free_h13": ("0.5", ":"), "free_dt05": ("tab:blue", "-.")}
+    for col, inv in enumerate(resolutions):
+        for name, c in sorted(runs.items()):
+            if c["inv_dx"] != inv:
+                continue
+            kind = name.replace("_90", "").replace(f"_dx{inv}", "")
+            colour, line = styles.get(kind, (None, "-"))
+            t, ke = np.asarray(c["t"]), np.asarray(c["ke"])
+            axes[0, col].semilogy(t[1:], ke[1:], color=colour, ls=line, lw=0.8,
+                                  label=f"{kind}: last quarter {c['ke_last_quarter']:.1e}, t∈[12,16] {c['ke_t12_16']:.1e}")
+            if c.get("base_width"):
+                axes[1, col].plot(t, c["base_width"], color=colour, ls=line, lw=0.8)
+        axes[0, col].set_title(f"90°, Δx = 1/{inv}, 2 × 1 channel (free drop: KE halved)", fontsize=9)
+        axes[0, col].legend(fontsize=7)
+        axes[1, col].set_xlabel("t")
+        axes[1, col].set_visible(any(c["inv_dx"] == inv and c.get("base_width") for c in runs.values()))
+    axes[0, 0].set_ylabel("drop kinetic energy")
+    axes[1, 0].set_ylabel("base width")
+    fig.tight_layout()
+    fig.savefig(HERE / "results" / "mirror_point_long.png", dpi=110)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--case", choices=sorted(CASES), help="run one case in this process and print its JSON")
@@ -128,7 +164,12 @@ def main():
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--t-end", type=float, default=T_END,
                         help=f"end time (default {T_END:g}); other end times are stored as <case>_t<t-end>")
+    parser.add_argument("--plot", action="store_true",
+                        help="only draw results/mirror_point_long.png from the JSON's runs to --t-end")
     args = parser.parse_args()
+    if args.plot:
+        plot_long_runs(json.loads((HERE / "results" / "mirror_point.json").read_text())["cases"], args.t_end)
+        return
     if args.case:
         print(json.dumps(run_case(args.case, args.t_end)))
         return

@@ -154,8 +154,8 @@ def plot_resolution(data: dict, t_min: float = 25.0):
               f"({other['start']}) | {mid:+.2f}° | {hi - lo:.2f}° | {cost:.0f} s |")
     quiet = OUT.with_name("mirror_point.json")  # the 90° mirror drops: one start, the 2 × 1 box, t = 16
     if quiet.exists() and 90 in angles:
-        from mirror_point import MIRROR, MIRROR_CHI8  # the keywords its cases record
-        cases = json.loads(quiet.read_text())["cases"].values()
+        from mirror_point import MIRROR, MIRROR_CHI8, T_END  # the keywords and end time its cases record
+        cases = [c for c in json.loads(quiet.read_text())["cases"].values() if c["t_end"] == T_END]
         for keywords, colour, name in ((MIRROR, "tab:green", "mirror"), (MIRROR_CHI8, "tab:purple", "mirror, χ × 2")):
             for c in sorted((c for c in cases if c["scene_keywords"] == keywords), key=lambda c: c["inv_dx"]):
                 axes[angles.index(90)].scatter(1 / c["inv_dx"], c["angle_last_quarter"] - 90, color=colour, marker="^",
