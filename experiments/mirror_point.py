@@ -134,7 +134,7 @@ def plot_long_runs(cases: dict, t_end: float):
     fig, axes = plt.subplots(2, len(resolutions), figsize=(5 * len(resolutions), 6), sharex=True, squeeze=False,
                              gridspec_kw={"height_ratios": (2, 1)})
     styles = {"none": ("tab:red", "-"), "mirror": ("tab:green", "-"), "free": ("k", "-"), "free_chi8": ("0.5", "--"),
-              "free_h13": ("0.5", ":"), "free_dt05": ("tab:blue", "-.")}
+              "free_h13": ("0.5", ":"), "free_dt05": ("tab:blue", "-."), "mirror_chi8": ("tab:purple", "--")}
     for col, inv in enumerate(resolutions):
         for name, c in sorted(runs.items()):
             if c["inv_dx"] != inv:
@@ -142,8 +142,8 @@ def plot_long_runs(cases: dict, t_end: float):
             kind = name.replace("_90", "").replace(f"_dx{inv}", "")
             colour, line = styles.get(kind, (None, "-"))
             t, ke = np.asarray(c["t"]), np.asarray(c["ke"])
-            axes[0, col].semilogy(t[1:], ke[1:], color=colour, ls=line, lw=0.8,
-                                  label=f"{kind}: last quarter {c['ke_last_quarter']:.1e}, t∈[12,16] {c['ke_t12_16']:.1e}")
+            label = f"{kind}: last quarter {c['ke_last_quarter']:.1e}, t∈[12,16] {c['ke_t12_16']:.1e}"
+            axes[0, col].semilogy(t[1:], ke[1:], color=colour, ls=line, lw=0.8, label=label)
             if c.get("base_width"):
                 axes[1, col].plot(t, c["base_width"], color=colour, ls=line, lw=0.8)
         axes[0, col].set_title(f"90°, Δx = 1/{inv}, 2 × 1 channel (free drop: KE halved)", fontsize=9)

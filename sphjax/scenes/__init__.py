@@ -1,7 +1,7 @@
 """Scene builders: ``sphjax.scenes.<name>(**kwargs) -> Scene``. Builders never run anything."""
-from .drops import periodic_drop, square_drop, symmetric_reference
+from .drops import periodic_drop, square_drop
 from .hydrostatic import hydrostatic_column
-from .wetting import sessile_drop, spreading_drop
+from .wetting import sessile_drop, spreading_drop, symmetric_reference
 
 __all__ = ["SCENES", "get", "hydrostatic_column", "periodic_drop", "sessile_drop", "spreading_drop", "square_drop",
            "symmetric_reference"]

@@ -1,5 +1,4 @@
-"""Periodic two-phase drop scenes (no walls): the Laplace test, the square-drop relaxation and the
-free drop that is the 90° sessile drop's symmetric reference."""
+"""Periodic two-phase drop scenes (no walls): the Laplace test and the square-drop relaxation."""
 from __future__ import annotations
 
 import math
@@ -88,35 +87,4 @@ def square_drop(**kwargs):
                            length=side / 2, **kw)
     scene.info["radius"] = side / math.sqrt(math.pi)
     scene.info["radius_discrete"] = math.sqrt(scene.info["n_drop"] * kw["dx"] ** 2 / math.pi)
-    return scene
-
-
-# the sessile drop's keywords that the free drop shares (its σ¹² is periodic_drop's sigma)
-_SHARED_WITH_SESSILE = ("dx", "rho_drop", "rho_ambient", "eta_drop", "eta_ambient", "h_factor", "dtype", "dt",
-                        "dt_factor", "chi", "chi_factor", "sound_speed", "delta", "allow_unstable_dt")
-
-
-def symmetric_reference(sessile, box=2.0):
-    """The free drop whose half is a 90° sessile drop with a symmetry plane for its wall (Fig. 5).
-
-    A circle of twice the sessile drop's area, A_free = 2 A (radius √(2A/π), the 90° cap's radius), in
-    a periodic ``box`` × ``box`` square, with the sessile scene's σ¹², densities, viscosities, h/Δx,
-    Δx and time-step and background-pressure keywords, so that both have the same sound speed,
-    χ and dt. Compare half its kinetic energy with the sessile drop's. Only defined at 90°
-    (σ¹ʷ = σ²ʷ): at any other angle a symmetry plane is not the wall.
-    """
-    if sessile.info.get("name") != "sessile_drop":
-        raise ValueError(f"symmetric_reference: sessile must be a sessile_drop scene, got {sessile.info.get('name')!r}")
-    young = sessile.info["young_angle"]
-    if abs(young - 90.0) > 1e-9:
-        raise ValueError(f"symmetric_reference: defined only for a 90° sessile drop (sigma_1w == sigma_2w); "
-                         f"this one's Young angle is {young:.4g}°")
-    given = sessile.info["kwargs"]
-    shared = {k: given[k] for k in _SHARED_WITH_SESSILE if k in given}
-    if "sigma_12" in given:
-        shared["sigma"] = given["sigma_12"]
-    shared.setdefault("dx", sessile.model.dx)
-    radius = math.sqrt(2.0 * sessile.info["area"] / math.pi)
-    scene = periodic_drop(radius=radius, box=box, **shared)
-    scene.info["reference_of"] = "sessile_drop"
     return scene

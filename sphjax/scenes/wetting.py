@@ -1,5 +1,6 @@
 """Drops on a wall: the paper's static drop and its gravity-spreading drop (METHOD.md §7,
-§10.2–10.4), in the walled channel of `sphjax.scenes.channel`.
+§10.2–10.4), in the walled channel of `sphjax.scenes.channel`, and the free drop that is the
+90° static drop's symmetric reference (Fig. 5).
 
 Wall particles have phase P (= the number of fluid phases), ``is_wall`` True, zero velocity;
 the σ matrix's wall row applies to both walls (the engine has no "neutral lid": the top wall
@@ -14,8 +15,9 @@ import numpy as np
 from .. import theory
 from .base import assemble, check_kwargs, require_positive, sigma_matrix
 from .channel import Channel, walled_channel
+from .drops import periodic_drop
 
-__all__ = ["sessile_drop", "spreading_drop", "START_SHAPES"]
+__all__ = ["sessile_drop", "spreading_drop", "symmetric_reference", "START_SHAPES"]
 
 START_SHAPES = ("rectangle", "tall", "flat")
 
@@ -136,9 +138,10 @@ def sessile_drop(**kwargs):
                               fluid around each wall particle's mirror point in the wall surface,
                               or "shepard", from the fluid around the wall particle itself
                               (`Model.wall_average`; the mirror point keeps the 90° contact line
-                              10³× quieter than the original method at Δx = 1/20 — 30–40× at
-                              1/40, where bursts recur — and the angles within 1° of Young at
-                              Δx = 1/20 and 1/30 (at 1/40: 60° and 90° run, +0.5°, −0.3°),
+                              10⁴× quieter than the original method at Δx = 1/20 — 64× at 1/30
+                              over t ∈ [30, 40] and 30× at 1/40 over t ∈ [12, 16], where bursts
+                              recur, as quiet as a free drop with no wall — and the angles at
+                              60°, 90°, 120° within 1° of Young at Δx = 1/20, 1/30 and 1/40,
                               experiments/README.md);
       no_slip=True            no-slip (True) or free-slip walls;
       dtype="float64", dt=None (from the criteria), dt_factor=1.0, chi=None, chi_factor=4.0,
@@ -189,6 +192,37 @@ def sessile_drop(**kwargs):
             "observables": _shape_observables()}
     return _assemble_drop("sessile_drop", kwargs, kw, channel, in_drop, gravity=(0.0, 0.0),
                           length=cap["R"], height=0.0, info=info)
+
+
+# the sessile drop's keywords that its symmetric reference shares (sigma_12 becomes periodic_drop's sigma)
+_SHARED_WITH_FREE_DROP = ("dx", "rho_drop", "rho_ambient", "eta_drop", "eta_ambient", "h_factor", "dtype", "dt",
+                          "dt_factor", "chi", "chi_factor", "sound_speed", "delta")
+
+
+def symmetric_reference(sessile, box=2.0):
+    """The free drop whose half is a 90° sessile drop with a symmetry plane for its wall (Fig. 5).
+
+    A circle of twice the sessile drop's area, A_free = 2 A (radius √(2A/π), the 90° cap's radius),
+    in a periodic ``box`` × ``box`` square (`periodic_drop`), with the sessile scene's σ¹²,
+    densities, viscosities, h/Δx, Δx, time-step and background-pressure keywords (given or
+    default), so that both have the same sound speed, χ and dt. Compare half its kinetic energy
+    with the sessile drop's. Only defined at 90° (σ¹ʷ = σ²ʷ): at any other angle a symmetry plane
+    is not the wall.
+    """
+    if sessile.info.get("name") != "sessile_drop":
+        raise ValueError(f"symmetric_reference: sessile must be a sessile_drop scene, got {sessile.info.get('name')!r}")
+    young = sessile.info["young_angle"]
+    if abs(young - 90.0) > 1e-9:
+        raise ValueError(f"symmetric_reference: defined only for a 90° sessile drop (sigma_1w == sigma_2w); "
+                         f"this one's Young angle is {young:.4g}°")
+    given = dict(_DROP_COMMON, **sessile.info["kwargs"])
+    shared = {k: given[k] for k in _SHARED_WITH_FREE_DROP}
+    if "allow_unstable_dt" in given:
+        shared["allow_unstable_dt"] = given["allow_unstable_dt"]
+    scene = periodic_drop(radius=math.sqrt(2.0 * sessile.info["area"] / math.pi), box=box, sigma=given["sigma_12"],
+                          **shared)
+    scene.info["reference_of"] = "sessile_drop"
+    return scene
 
 
 # ----------------------------------------------------------------------------- spreading drop
