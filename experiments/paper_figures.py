@@ -205,17 +205,19 @@ def merge_fig7(tags):
     """Join the cases of the fig7 JSON files written with the ``tags`` (one process per Eo, run
     side by side) into the file of this run's --tag, and draw it. A case of a later tag replaces
     a case of the same Eo from an earlier one (e.g. a longer run); the files must share dx,
-    wall-stress variant and contact-line treatment."""
-    setup = ("dx", "variant", "contact_line")
+    wall-stress variant, contact-line treatment and wall average (files written before
+    --wall-average existed were made with Shepard averages)."""
+    def setup(out):
+        return {"dx": out["dx"], "variant": out["variant"], "contact_line": out["contact_line"],
+                "wall_average": out.get("wall_average", "shepard")}
     merged = None
     for tag in tags:
         path = _out("paper_fig7.json", tag)
         part = json.loads(path.read_text())
         if merged is None:
             merged = {**part, "cases": [], "merged_from": []}
-        if any(part[k] != merged[k] for k in setup):
-            raise SystemExit(f"--merge: {path.name} has { {k: part[k] for k in setup} }, "
-                             f"the first file { {k: merged[k] for k in setup} }")
+        if setup(part) != setup(merged):
+            raise SystemExit(f"--merge: {path.name} has {setup(part)}, the first file {setup(merged)}")
         eos = {c["eotvos"] for c in part["cases"]}
         merged["cases"] = [c for c in merged["cases"] if c["eotvos"] not in eos] + part["cases"]
         merged["merged_from"].append(path.name)
