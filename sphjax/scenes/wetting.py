@@ -242,12 +242,16 @@ def spreading_drop(**kwargs):
       sigma_12=1.0, sigma_1w=1.0, sigma_2w=1.0   (θ = 90°, as in the paper);
       dx=1/30, h_factor=1.0, eta_drop=0.1, eta_ambient=0.1, contact_line="smooth_image", wall_stress="S",
       wall_pressure="traction", wall_average="shepard", no_slip=True, dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0,
-      sound_speed=None, delta=0.01 — as in `sessile_drop`.
+      sound_speed=None, delta=0.01 — as in `sessile_drop`. wall_average="mirror" (the sessile
+      drop's default) gives e/e₀ within 0.2 % of "shepard" from Eo = 0.001 to 20 (Fig. 7,
+      experiments/README.md); the default stays "shepard", the average the committed spreading
+      results were made with.
 
     The hydrostatic criteria (sound speed, χ) use the height box_height.
     ``info``: "wall_y" (0.0), "lid_y" (box_height), "area" (n_drop dx²), "n_drop", "radius", "radius_discrete"
     (√(2 area/π)), "eotvos", "g", "young_angle", "centre_x", "t_end" (10.0, a guess — check
-    that the height has settled), "wall_rows", "observables", and "theory":
+    that the height has settled: at Eo = 10 and 20, R0 = 20 Δx, it needs about 20), "wall_rows",
+    "observables", and "theory":
     `theory.sessile_drop_2d(eotvos, young, R0)` (keys height, half_width, apex_curvature, area)
     for Eo > 0, the circular cap of area π R0²/2 for Eo = 0; plus "e0", the paper's eq. 10 height.
     """
