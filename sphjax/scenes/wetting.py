@@ -243,9 +243,9 @@ def spreading_drop(**kwargs):
       dx=1/30, h_factor=1.0, eta_drop=0.1, eta_ambient=0.1, contact_line="smooth_image", wall_stress="S",
       wall_pressure="traction", wall_average="shepard", no_slip=True, dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0,
       sound_speed=None, delta=0.01 — as in `sessile_drop`. wall_average="mirror" (the sessile
-      drop's default) gives e/e₀ within 0.2 % of "shepard" from Eo = 0.001 to 20 (Fig. 7,
-      experiments/README.md); the default stays "shepard", the average the committed spreading
-      results were made with.
+      drop's default) gives e/e₀ within 0.2 % of "shepard" up to Eo = 10 and closer to the exact
+      drop at Eo = 20 (+0.3 % against +1.5 %; Fig. 7, experiments/README.md); the default stays
+      "shepard", the average the committed spreading results were made with.
 
     The hydrostatic criteria (sound speed, χ) use the height box_height.
     ``info``: "wall_y" (0.0), "lid_y" (box_height), "area" (n_drop dx²), "n_drop", "radius", "radius_discrete"
