@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from .. import theory
-from .base import assemble, check_kwargs, require_positive, sigma_matrix
+from .base import UNIVERSAL_KWARGS, assemble, check_kwargs, require_positive, sigma_matrix
 from .channel import Channel, walled_channel
 from .drops import periodic_drop
 
@@ -196,7 +196,7 @@ def sessile_drop(**kwargs):
 
 # the sessile drop's keywords that its symmetric reference shares (sigma_12 becomes periodic_drop's sigma)
 _SHARED_WITH_FREE_DROP = ("dx", "rho_drop", "rho_ambient", "eta_drop", "eta_ambient", "h_factor", "dtype", "dt",
-                          "dt_factor", "chi", "chi_factor", "sound_speed", "delta")
+                          "dt_factor", "chi", "chi_factor", "sound_speed", "delta", "allow_unstable_dt")
 
 
 def symmetric_reference(sessile, box=2.0):
@@ -215,10 +215,8 @@ def symmetric_reference(sessile, box=2.0):
     if abs(young - 90.0) > 1e-9:
         raise ValueError(f"symmetric_reference: defined only for a 90° sessile drop (sigma_1w == sigma_2w); "
                          f"this one's Young angle is {young:.4g}°")
-    given = dict(_DROP_COMMON, **sessile.info["kwargs"])
+    given = {**_DROP_COMMON, **UNIVERSAL_KWARGS, **sessile.info["kwargs"]}
     shared = {k: given[k] for k in _SHARED_WITH_FREE_DROP}
-    if "allow_unstable_dt" in given:
-        shared["allow_unstable_dt"] = given["allow_unstable_dt"]
     scene = periodic_drop(radius=math.sqrt(2.0 * sessile.info["area"] / math.pi), box=box, sigma=given["sigma_12"],
                           **shared)
     scene.info["reference_of"] = "sessile_drop"
