@@ -10,8 +10,12 @@ the paper's C and with the original method, next to Fig. 5's symmetric reference
 ``free*``: a free drop of twice the area in a periodic 2 × 2 box, its KE halved). It records the
 kinetic energy, the angle, the steps of the contact line (a drop of the base width by more than
 Δx/2 between records) and, to locate bursts, at every record the fastest fluid particle
-(x, y, phase, speed) and the drop's kinetic energy within 3h of the wall. The 60° and 120°
-equilibria are `static_angles.py --wall-average mirror`.
+(x, y, phase, speed) and the drop's kinetic energy within 3h of the wall. To tell noise from an
+instability it records what the start's symmetry makes zero, so that it can only grow from
+round-off: the drop's mean velocity (horizontal, for a sessile drop: the left–right mirror) and,
+for the free drop, its interface modes m = 2 and 3 (the square lattice allows m = 4 only), with
+their exponential growth rates (`growth_rate`). The 60° and 120° equilibria are
+`static_angles.py --wall-average mirror`.
 
 Each case runs in a process of its own, two at a time; results/mirror_point.json keeps the cases
 of earlier invocations (``--cases`` merges). Its "patch_study" is what an earlier version of this
@@ -24,7 +28,8 @@ script measured by patching one or two of the three averages at a time
     python experiments/mirror_point.py --cases free free_dx30 free_dx40 free_chi8_dx40 free_h13_dx40   # free drops
     python experiments/mirror_point.py --case mirror_90         # one case in this process, printed
     python experiments/mirror_point.py --cases mirror_90_dx30 free_dx30 --t-end 40   # stored as <case>_t40
-    python experiments/mirror_point.py --plot --t-end 40        # results/mirror_point_long.png
+    python experiments/mirror_point.py --plot --t-end 40        # results/mirror_point_long.png, _growth.png
+    python experiments/mirror_point.py --cases free free_dx30 free_delta4 --t-end 40   # growth from round-off
 """
 from __future__ import annotations
 
@@ -44,7 +49,11 @@ S = {"wall_average": "shepard"}
 C = {"wall_stress": "C", "wall_average": "shepard"}
 NONE = {"contact_line": "none", "wall_average": "shepard"}
 MIRROR_CHI8 = {"wall_average": "mirror", "chi_factor": 8.0}  # twice the background pressure: the 1/40 bursts
-TREATMENTS = {"mirror": MIRROR, "S": S, "C": C, "none": NONE, "mirror_chi8": MIRROR_CHI8}
+MIRROR_CHI16 = {"wall_average": "mirror", "chi_factor": 16.0}  # four times: does the sideways mode still grow?
+MIRROR_DELTA4 = {"wall_average": "mirror", "delta": 0.0025}  # a quarter of the density variation: twice the sound speed
+NONE_CHI16 = dict(NONE, chi_factor=16.0)  # the original method with the same background pressure
+TREATMENTS = {"mirror": MIRROR, "S": S, "C": C, "none": NONE, "mirror_chi8": MIRROR_CHI8, "mirror_chi16": MIRROR_CHI16,
+              "none_chi16": NONE_CHI16, "mirror_delta4": MIRROR_DELTA4}
 # name: (1/dx, scene keywords); all: 90°, the 2 × 1 channel, rectangle start, t = 16
 CASES = {f"{name}_90" + ("" if inv_dx == 20 else f"_dx{inv_dx}"): (inv_dx, kw)
          for inv_dx in (20, 30, 40) for name, kw in TREATMENTS.items()}
@@ -52,7 +61,9 @@ CASES = {f"{name}_90" + ("" if inv_dx == 20 else f"_dx{inv_dx}"): (inv_dx, kw)
 # drop's area in a periodic 2 × 2 box (its half is the 90° drop with a symmetry plane for a wall); its KE is halved
 FREE = {"free": {"scene": "periodic_drop"}, "free_chi8": {"scene": "periodic_drop", "chi_factor": 8.0},
         "free_h13": {"scene": "periodic_drop", "h_factor": 1.3},  # the wider kernel of the Laplace test
-        "free_dt05": {"scene": "periodic_drop", "dt_factor": 0.5}}  # half the stable time step
+        "free_dt05": {"scene": "periodic_drop", "dt_factor": 0.5},  # half the stable time step
+        "free_delta4": {"scene": "periodic_drop", "delta": 0.0025},  # twice the sound speed (and half the step)
+        "free_chi16": {"scene": "periodic_drop", "chi_factor": 16.0}}
 CASES.update({name + ("" if inv_dx == 20 else f"_dx{inv_dx}"): (inv_dx, kw)
               for inv_dx in (20, 30, 40) for name, kw in FREE.items()})
 T_END = 16.0
@@ -74,6 +85,40 @@ def drop_ke_near_wall(state, scene):
     return jnp.sum(jnp.where(near, 0.5 * p.mass * jnp.sum(state.velocity**2, axis=-1), 0.0))
 
 
+def drop_velocity(state, scene):
+    """The drop's mean velocity (phase 0), ``[d]``: the free drop's mode 1, zero by the lattice's symmetry."""
+    import jax.numpy as jnp
+    p = scene.particles
+    drop = (p.phase == 0) & ~p.is_wall
+    return jnp.sum(jnp.where(drop[:, None], state.velocity, 0.0), axis=0) / jnp.sum(drop)
+
+
+def interface_modes(state, scene):
+    """|<u_r e^{i m θ}>| for m = 2, 3, 4 over the particles within Δx of the free drop's radius:
+    the drop's shape modes. The square lattice's fourfold symmetry allows m = 4 only, so m = 2, 3
+    start from round-off."""
+    import jax.numpy as jnp
+    x = state.position - jnp.asarray(scene.info["centre"])
+    r = jnp.linalg.norm(x, axis=-1)
+    near = (jnp.abs(r - scene.info["radius"]) < scene.model.dx) & ~scene.particles.is_wall
+    u_r = jnp.sum(state.velocity * x, axis=-1) / jnp.where(r > 0, r, 1.0)
+    theta = jnp.arctan2(x[:, 1], x[:, 0])
+    return jnp.stack([jnp.abs(jnp.sum(jnp.where(near, u_r * jnp.exp(1j * m * theta), 0.0))) / jnp.sum(near)
+                      for m in (2, 3, 4)])
+
+
+def growth_rate(t, amplitude, lo: float = 1e-13, hi: float = 1e-8):
+    """Exponential growth rate λ (a ∝ e^{λt}) of an amplitude that starts at round-off: the
+    least-squares slope of ln a over the records from its first passage above ``lo`` to its first
+    above ``hi`` (None if it never passes both)."""
+    a = np.asarray(amplitude)
+    above_lo, above_hi = np.flatnonzero(a > lo), np.flatnonzero(a > hi)
+    if not len(above_lo) or not len(above_hi) or above_hi[0] - above_lo[0] < 3:
+        return None
+    window = slice(above_lo[0], above_hi[0] + 1)
+    return float(np.polyfit(np.asarray(t)[window], np.log(a[window]), 1)[0])
+
+
 def ke_windows(t, ke, t_end: float) -> dict:
     """The drop KE averaged over the windows every case reports: t ∈ [5, 8], t ≥ 10, the last quarter
     of the run (t ≥ 0.75 t_end) and, for runs past t = 16, t ∈ [12, 16] (the last quarter of the default run)."""
@@ -88,15 +133,20 @@ def run_free_drop(inv_dx: int, t_end: float, **kw) -> dict:
     scene = sphjax.scenes.symmetric_reference(sphjax.scenes.sessile_drop(dx=1 / inv_dx, **kw))
     started = time.time()
     result = sphjax.simulate(scene, t_end, n_records=int(20 * t_end), progress=False,
-                             observables={"fastest": fastest_particle})
+                             observables={"fastest": fastest_particle, "drop_velocity": drop_velocity,
+                                          "interface_modes": interface_modes})
     h = {k: np.asarray(v) for k, v in result.history.items()}
     t, ke = h["t"], 0.5 * h["kinetic_energy"][:, 0]
-    return {"inv_dx": inv_dx, "scene": "periodic_drop",
+    speed = np.linalg.norm(h["drop_velocity"], axis=-1)
+    rates = {"drop_velocity": growth_rate(t, speed), "mode_2": growth_rate(t, h["interface_modes"][:, 0]),
+             "mode_3": growth_rate(t, h["interface_modes"][:, 1])}
+    return {"inv_dx": inv_dx, "scene": "periodic_drop", "growth_rates": rates,
             "scene_keywords": {"radius": scene.info["radius"], "box": 2.0, **kw},
             "t_end": t_end, "wall_s": time.time() - started, "base_steps": [], **ke_windows(t, ke, t_end),
             "angle_last_quarter": None,
             "angle_last_quarter_std": None, "t": t.tolist(), "ke": ke.tolist(),
             "ke_ambient": (0.5 * h["kinetic_energy"][:, 1]).tolist(), "fastest_xy_phase_speed": h["fastest"].tolist(),
+            "drop_velocity": h["drop_velocity"].tolist(), "interface_modes_m234": h["interface_modes"].tolist(),
             "centre": list(scene.info["centre"])}
 
 
@@ -108,7 +158,8 @@ def run_case(name: str, t_end: float = T_END) -> dict:
     scene = sphjax.scenes.sessile_drop(dx=1 / inv_dx, **kw)
     started = time.time()
     result = sphjax.simulate(scene, t_end, n_records=int(20 * t_end), progress=False,
-                             observables={"fastest": fastest_particle, "ke_drop_near_wall": drop_ke_near_wall})
+                             observables={"fastest": fastest_particle, "ke_drop_near_wall": drop_ke_near_wall,
+                                          "drop_velocity": drop_velocity})
     h = {k: np.asarray(v) for k, v in result.history.items()}
     t, ke, a, b = h["t"], h["kinetic_energy"][:, 0], h["contact_angle"], h["base_width"]
     steps = np.flatnonzero(np.diff(b) < -0.5 * scene.model.dx)
@@ -119,7 +170,9 @@ def run_case(name: str, t_end: float = T_END) -> dict:
             "angle_last_quarter_std": float(a[last].std()),
             "t": t.tolist(), "ke": ke.tolist(), "contact_angle": a.tolist(), "base_width": b.tolist(),
             "ke_ambient": h["kinetic_energy"][:, 1].tolist(), "ke_drop_near_wall": h["ke_drop_near_wall"].tolist(),
-            "fastest_xy_phase_speed": h["fastest"].tolist(), "centre_x": scene.info["centre_x"]}
+            "fastest_xy_phase_speed": h["fastest"].tolist(), "drop_velocity": h["drop_velocity"].tolist(),
+            "growth_rate_drop_velocity_x": growth_rate(t, np.abs(h["drop_velocity"][:, 0])),
+            "centre_x": scene.info["centre_x"]}
 
 
 def plot_long_runs(cases: dict, t_end: float):
@@ -134,7 +187,9 @@ def plot_long_runs(cases: dict, t_end: float):
     fig, axes = plt.subplots(2, len(resolutions), figsize=(5 * len(resolutions), 6), sharex=True, squeeze=False,
                              gridspec_kw={"height_ratios": (2, 1)})
     styles = {"none": ("tab:red", "-"), "mirror": ("tab:green", "-"), "free": ("k", "-"), "free_chi8": ("0.5", "--"),
-              "free_h13": ("0.5", ":"), "free_dt05": ("tab:blue", "-."), "mirror_chi8": ("tab:purple", "--")}
+              "free_h13": ("0.5", ":"), "free_dt05": ("tab:blue", "-."), "mirror_chi8": ("tab:purple", "--"),
+              "mirror_chi16": ("tab:orange", "-"), "none_chi16": ("tab:brown", "--"), "free_chi16": ("0.3", "-."),
+              "free_delta4": ("tab:cyan", "-")}
     for col, inv in enumerate(resolutions):
         for name, c in sorted(runs.items()):
             if c["inv_dx"] != inv:
@@ -156,6 +211,45 @@ def plot_long_runs(cases: dict, t_end: float):
     fig.savefig(HERE / "results" / "mirror_point_long.png", dpi=110)
 
 
+def plot_growth(cases: dict, t_end: float):
+    """results/mirror_point_growth.png: what the start's symmetry makes zero, on a log axis, for
+    the runs to ``t_end`` that recorded it: the free drops' |mean velocity| and interface modes
+    m = 2 (left) and the sessile drops' horizontal mean velocity (right), each with the drop's rms
+    speed (2 KE/A)^½ (A = 0.5: the sessile drop, half the free one; its KE is halved)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    suffix = f"_t{t_end:g}"
+    runs = {name[:-len(suffix)]: c for name, c in sorted(cases.items())
+            if name.endswith(suffix) and c.get("drop_velocity")}
+    if not runs:
+        return
+    fig, (free, sessile) = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
+    for name, c in runs.items():
+        t, u = np.asarray(c["t"]), np.asarray(c["drop_velocity"])
+        if c.get("scene") == "periodic_drop":
+            line, = free.semilogy(t, np.linalg.norm(u, axis=-1), lw=0.9,
+                                  label=f"{name}: |mean velocity|, λ = {c['growth_rates']['drop_velocity'] or float('nan'):.2f}")
+            modes = np.asarray(c["interface_modes_m234"])
+            free.semilogy(t, modes[:, 0], color=line.get_color(), ls="--", lw=0.7,
+                          label=f"{name}: mode 2, λ = {c['growth_rates']['mode_2'] or float('nan'):.2f}")
+            free.semilogy(t, np.sqrt(2 * np.asarray(c["ke"]) / 0.5), color=line.get_color(), ls=":", lw=0.7,
+                          label=f"{name}: rms speed (2 KE/A)^½")
+        else:
+            line, = sessile.semilogy(t, np.abs(u[:, 0]), lw=0.9,
+                                     label=f"{name}: |mean u_x|, λ = {c['growth_rate_drop_velocity_x'] or float('nan'):.2f}")
+            sessile.semilogy(t, np.sqrt(2 * np.asarray(c["ke"]) / 0.5), color=line.get_color(), ls=":", lw=0.7,
+                             label=f"{name}: rms speed (2 KE/A)^½")
+    free.set_title("free drop (no wall): zero by the lattice's symmetry", fontsize=9)
+    sessile.set_title("90° sessile drop: zero by the left–right mirror", fontsize=9)
+    for ax in (free, sessile):
+        ax.set_xlabel("t")
+        ax.legend(fontsize=6)
+    free.set_ylabel("velocity")
+    fig.tight_layout()
+    fig.savefig(HERE / "results" / "mirror_point_growth.png", dpi=110)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--case", choices=sorted(CASES), help="run one case in this process and print its JSON")
@@ -165,10 +259,12 @@ def main():
     parser.add_argument("--t-end", type=float, default=T_END,
                         help=f"end time (default {T_END:g}); other end times are stored as <case>_t<t-end>")
     parser.add_argument("--plot", action="store_true",
-                        help="only draw results/mirror_point_long.png from the JSON's runs to --t-end")
+                        help="only draw results/mirror_point_long.png and _growth.png from the JSON's runs to --t-end")
     args = parser.parse_args()
     if args.plot:
-        plot_long_runs(json.loads((HERE / "results" / "mirror_point.json").read_text())["cases"], args.t_end)
+        cases = json.loads((HERE / "results" / "mirror_point.json").read_text())["cases"]
+        plot_long_runs(cases, args.t_end)
+        plot_growth(cases, args.t_end)
         return
     if args.case:
         print(json.dumps(run_case(args.case, args.t_end)))
