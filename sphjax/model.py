@@ -199,7 +199,8 @@ class Model:
                    keeps the 90° contact line 1.1·10³× quieter than the original method at
                    Δx = 1/20 (Shepard: 6×) at the same cost; only 64× at 1/30 (t ∈ [30, 40])
                    and 30× at 1/40 (t ∈ [12, 16]), where bursts recur, as quiet as a free drop
-                   with no wall (experiments/README.md).
+                   with no wall: modes the start's symmetry forbids grow there from round-off
+                   (experiments/README.md, "Where the bursts come from").
     wall_pressure  "traction" (default): Adami's extrapolated wall pressure corrected so that the
                    normal traction −p + Π_nn is continuous across the wall when there is a
                    surface stress (`walls.traction_wall_pressure`); "adami": eq. 27 as published
