@@ -50,10 +50,9 @@ C = {"wall_stress": "C", "wall_average": "shepard"}
 NONE = {"contact_line": "none", "wall_average": "shepard"}
 MIRROR_CHI8 = {"wall_average": "mirror", "chi_factor": 8.0}  # twice the background pressure: the 1/40 bursts
 MIRROR_CHI16 = {"wall_average": "mirror", "chi_factor": 16.0}  # four times: does the sideways mode still grow?
-MIRROR_DELTA4 = {"wall_average": "mirror", "delta": 0.0025}  # a quarter of the density variation: twice the sound speed
 NONE_CHI16 = dict(NONE, chi_factor=16.0)  # the original method with the same background pressure
 TREATMENTS = {"mirror": MIRROR, "S": S, "C": C, "none": NONE, "mirror_chi8": MIRROR_CHI8, "mirror_chi16": MIRROR_CHI16,
-              "none_chi16": NONE_CHI16, "mirror_delta4": MIRROR_DELTA4}
+              "none_chi16": NONE_CHI16}
 # name: (1/dx, scene keywords); all: 90°, the 2 × 1 channel, rectangle start, t = 16
 CASES = {f"{name}_90" + ("" if inv_dx == 20 else f"_dx{inv_dx}"): (inv_dx, kw)
          for inv_dx in (20, 30, 40) for name, kw in TREATMENTS.items()}
