@@ -6,6 +6,7 @@ import pytest
 
 from planar_lattice import DIST, DX, NX, PHASE, Y, Y_INTERFACES, force_scale, planar_scene, prepare, surface_parts
 
+
 @pytest.fixture(scope="module")
 def rest_sigma():
     """Density jump ρ = 1 | 10 at rest with σ¹² = 1."""
