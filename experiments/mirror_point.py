@@ -51,9 +51,10 @@ NONE = {"contact_line": "none", "wall_average": "shepard"}
 MIRROR_CHI8 = {"wall_average": "mirror", "chi_factor": 8.0}  # twice the background pressure: the 1/40 bursts
 MIRROR_CHI16 = {"wall_average": "mirror", "chi_factor": 16.0}  # four times: does the sideways mode still grow?
 NONE_CHI16 = dict(NONE, chi_factor=16.0)  # the original method with the same background pressure
+WIDE = {"box_width": 3.0, "box_height": 1.5}  # the static-angle box: other seeds for the forbidden modes
 TREATMENTS = {"mirror": MIRROR, "S": S, "C": C, "none": NONE, "mirror_chi8": MIRROR_CHI8, "mirror_chi16": MIRROR_CHI16,
-              "none_chi16": NONE_CHI16}
-# name: (1/dx, scene keywords); all: 90°, the 2 × 1 channel, rectangle start, t = 16
+              "none_chi16": NONE_CHI16, "mirror_chi16_wide": dict(MIRROR_CHI16, **WIDE), "none_wide": dict(NONE, **WIDE)}
+# name: (1/dx, scene keywords); all: 90°, the 2 × 1 channel (the *_wide: 3 × 1.5), rectangle start, t = 16
 CASES = {f"{name}_90" + ("" if inv_dx == 20 else f"_dx{inv_dx}"): (inv_dx, kw)
          for inv_dx in (20, 30, 40) for name, kw in TREATMENTS.items()}
 # the symmetric reference of Fig. 5 (`scenes.symmetric_reference`): a free drop of twice the sessile
@@ -188,7 +189,7 @@ def plot_long_runs(cases: dict, t_end: float):
     styles = {"none": ("tab:red", "-"), "mirror": ("tab:green", "-"), "free": ("k", "-"), "free_chi8": ("0.5", "--"),
               "free_h13": ("0.5", ":"), "free_dt05": ("tab:blue", "-."), "mirror_chi8": ("tab:purple", "--"),
               "mirror_chi16": ("tab:orange", "-"), "none_chi16": ("tab:brown", "--"), "free_chi16": ("0.3", "-."),
-              "free_delta4": ("tab:cyan", "-")}
+              "free_delta4": ("tab:cyan", "-"), "mirror_chi16_wide": ("tab:orange", ":"), "none_wide": ("tab:red", ":")}
     for col, inv in enumerate(resolutions):
         for name, c in sorted(runs.items()):
             if c["inv_dx"] != inv:
@@ -200,7 +201,7 @@ def plot_long_runs(cases: dict, t_end: float):
             axes[0, col].semilogy(t[1:], ke[1:], color=colour, ls=line, lw=0.8, label=label)
             if c.get("base_width"):
                 axes[1, col].plot(t, c["base_width"], color=colour, ls=line, lw=0.8)
-        axes[0, col].set_title(f"90°, Δx = 1/{inv}, 2 × 1 channel (free drop: KE halved)", fontsize=9)
+        axes[0, col].set_title(f"90°, Δx = 1/{inv}, 2 × 1 channel (*_wide: 3 × 1.5; free drop: KE halved)", fontsize=9)
         axes[0, col].legend(fontsize=7)
         axes[1, col].set_xlabel("t")
         axes[1, col].set_visible(any(c["inv_dx"] == inv and c.get("base_width") for c in runs.values()))
