@@ -86,7 +86,8 @@ def drop_ke_near_wall(state, scene):
 
 
 def drop_velocity(state, scene):
-    """The drop's mean velocity (phase 0), ``[d]``: the free drop's mode 1, zero by the lattice's symmetry."""
+    """The drop's mean velocity (phase 0), ``[d]``: zero by the start's symmetry (the free drop's, all of it;
+    the sessile drop's, its component along the wall)."""
     import jax.numpy as jnp
     p = scene.particles
     drop = (p.phase == 0) & ~p.is_wall
@@ -216,6 +217,7 @@ def plot_growth(cases: dict, t_end: float):
     the runs to ``t_end`` that recorded it: the free drops' |mean velocity| and interface modes
     m = 2 (left) and the sessile drops' horizontal mean velocity (right), each with the drop's rms
     speed (2 KE/A)^½ (A = 0.5: the sessile drop, half the free one; its KE is halved)."""
+    area = 0.5
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -233,12 +235,12 @@ def plot_growth(cases: dict, t_end: float):
             modes = np.asarray(c["interface_modes_m234"])
             free.semilogy(t, modes[:, 0], color=line.get_color(), ls="--", lw=0.7,
                           label=f"{name}: mode 2, λ = {c['growth_rates']['mode_2'] or float('nan'):.2f}")
-            free.semilogy(t, np.sqrt(2 * np.asarray(c["ke"]) / 0.5), color=line.get_color(), ls=":", lw=0.7,
+            free.semilogy(t, np.sqrt(2 * np.asarray(c["ke"]) / area), color=line.get_color(), ls=":", lw=0.7,
                           label=f"{name}: rms speed (2 KE/A)^½")
         else:
             line, = sessile.semilogy(t, np.abs(u[:, 0]), lw=0.9,
                                      label=f"{name}: |mean u_x|, λ = {c['growth_rate_drop_velocity_x'] or float('nan'):.2f}")
-            sessile.semilogy(t, np.sqrt(2 * np.asarray(c["ke"]) / 0.5), color=line.get_color(), ls=":", lw=0.7,
+            sessile.semilogy(t, np.sqrt(2 * np.asarray(c["ke"]) / area), color=line.get_color(), ls=":", lw=0.7,
                              label=f"{name}: rms speed (2 KE/A)^½")
     free.set_title("free drop (no wall): zero by the lattice's symmetry", fontsize=9)
     sessile.set_title("90° sessile drop: zero by the left–right mirror", fontsize=9)

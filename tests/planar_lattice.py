@@ -75,6 +75,11 @@ def prepare(scene):
     return state, nbrs
 
 
+def prepared(scene):
+    """``(scene, state, nbrs)``: what the tests' module fixtures hold, from `prepare`."""
+    return (scene, *prepare(scene))
+
+
 @functools.lru_cache(maxsize=None)
 def stepper(model, n_steps):
     """Jitted ``run(state, nbrs, particles, params) -> (state, nbrs, overflowed)``: ``n_steps``

@@ -10,7 +10,7 @@ import pytest
 
 import sphjax
 from planar_lattice import (BOX, DIST, EPS32, EPS64, GAMMA, LATTICE, PHASE, Y, force_scale, jittered, lattice_sum_2d,
-                            planar_scene, prepare, stepper, with_state)
+                            planar_scene, prepare, prepared, stepper, with_state)
 
 
 # ----------------------------------------------------------------------------- fixtures
@@ -19,26 +19,20 @@ from planar_lattice import (BOX, DIST, EPS32, EPS64, GAMMA, LATTICE, PHASE, Y, f
 @pytest.fixture(scope="module")
 def rest_single():
     """One fluid at rest (both phases ρ = 1, η = 0.1, no surface tension)."""
-    scene = planar_scene(sigma=0.0, rho=(1.0, 1.0), eta=(0.1, 0.1))
-    state, nbrs = prepare(scene)
-    return scene, state, nbrs
+    return prepared(planar_scene(sigma=0.0, rho=(1.0, 1.0), eta=(0.1, 0.1)))
 
 
 @pytest.fixture(scope="module")
 def rest_jump():
     """Density jump ρ = 1 | 10 at rest, no surface tension."""
-    scene = planar_scene(sigma=0.0)
-    state, nbrs = prepare(scene)
-    return scene, state, nbrs
+    return prepared(planar_scene(sigma=0.0))
 
 
 @pytest.fixture(scope="module")
 def disordered():
     """Jittered lattice, random velocities, ρ = 1 | 10, η = 0.1 | 0.3, σ¹² = 1 (float64)."""
     pos, vel = jittered(seed=7)
-    scene = with_state(planar_scene(sigma=1.0), pos, vel)
-    state, nbrs = prepare(scene)
-    return scene, state, nbrs
+    return prepared(with_state(planar_scene(sigma=1.0), pos, vel))
 
 
 N_RUN = 50
@@ -209,9 +203,7 @@ def test_viscous_time_step_uses_the_largest_kinematic_viscosity():
 @pytest.fixture(scope="module")
 def disordered32():
     pos, vel = jittered(seed=7)
-    scene = with_state(planar_scene(sigma=1.0, dtype="float32"), pos, vel)
-    state, nbrs = prepare(scene)
-    return scene, state, nbrs
+    return prepared(with_state(planar_scene(sigma=1.0, dtype="float32"), pos, vel))
 
 
 def f32_tolerance(scene):

@@ -4,15 +4,13 @@ the force balance across a flat interface."""
 import numpy as np
 import pytest
 
-from planar_lattice import DIST, DX, NX, PHASE, Y, Y_INTERFACES, force_scale, planar_scene, prepare, surface_parts
+from planar_lattice import DIST, DX, NX, PHASE, Y, Y_INTERFACES, force_scale, planar_scene, prepared, surface_parts
 
 
 @pytest.fixture(scope="module")
 def rest_sigma():
     """Density jump ρ = 1 | 10 at rest with σ¹² = 1."""
-    scene = planar_scene(sigma=1.0)
-    state, nbrs = prepare(scene)
-    return scene, state, nbrs
+    return prepared(planar_scene(sigma=1.0))
 
 
 @pytest.fixture(scope="module")

@@ -142,9 +142,8 @@ def sessile_drop(**kwargs):
                               over t ∈ [30, 40] and 30× at 1/40 over t ∈ [12, 16], where bursts
                               recur (a sideways mode growing from round-off; chi_factor=16:
                               1 120× at 1/30 but 2 400× at 1/20, one run each), as quiet as a
-                              free drop with no wall —
-                              and the angles at 60°, 90°, 120° within 1° of Young at Δx = 1/20,
-                              1/30 and 1/40, experiments/README.md);
+                              free drop with no wall — and the angles at 60°, 90°, 120° within 1°
+                              of Young at Δx = 1/20, 1/30 and 1/40, experiments/README.md);
       no_slip=True            no-slip (True) or free-slip walls;
       dtype="float64", dt=None (from the criteria), dt_factor=1.0, chi=None, chi_factor=4.0,
       sound_speed=None, delta=0.01 (admissible density variation for the sound speed).
