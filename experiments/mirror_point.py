@@ -30,6 +30,7 @@ script measured by patching one or two of the three averages at a time
     python experiments/mirror_point.py --cases mirror_90_dx30 free_dx30 --t-end 40   # stored as <case>_t40
     python experiments/mirror_point.py --plot --t-end 40        # results/mirror_point_long.png, _growth.png
     python experiments/mirror_point.py --cases free free_dx30 free_delta4 --t-end 40   # growth from round-off
+    python experiments/mirror_point.py --cases mirror_w29_90_dx30 none_w29_90_dx30 --t-end 40   # 29 columns, not 30
 """
 from __future__ import annotations
 
@@ -66,6 +67,10 @@ FREE = {"free": {"scene": "periodic_drop"}, "free_chi8": {"scene": "periodic_dro
         "free_chi16": {"scene": "periodic_drop", "chi_factor": 16.0}}
 CASES.update({name + ("" if inv_dx == 20 else f"_dx{inv_dx}"): (inv_dx, kw)
               for inv_dx in (20, 30, 40) for name, kw in FREE.items()})
+# the 90° drop at Δx = 1/30 with 27 or 29 columns (405, 435 particles) instead of the paper's 30: their
+# sideways mode is still at round-off at t = 12 (experiments/README.md); does it stay there?
+CASES.update({f"{name}_w{cols}_90_dx30": (30, dict(kw, width=cols / 30))
+              for cols in (27, 29) for name, kw in (("mirror", MIRROR), ("none", NONE), ("mirror_chi16", MIRROR_CHI16))})
 T_END = 16.0
 
 
