@@ -195,7 +195,9 @@ def plot_long_runs(cases: dict, t_end: float):
     styles = {"none": ("tab:red", "-"), "mirror": ("tab:green", "-"), "free": ("k", "-"), "free_chi8": ("0.5", "--"),
               "free_h13": ("0.5", ":"), "free_dt05": ("tab:blue", "-."), "mirror_chi8": ("tab:purple", "--"),
               "mirror_chi16": ("tab:orange", "-"), "none_chi16": ("tab:brown", "--"), "free_chi16": ("0.3", "-."),
-              "free_delta4": ("tab:cyan", "-"), "mirror_chi16_wide": ("tab:orange", ":"), "none_wide": ("tab:red", ":")}
+              "free_delta4": ("tab:cyan", "-"), "mirror_chi16_wide": ("tab:orange", ":"), "none_wide": ("tab:red", ":"),
+              **{f"{k}_w{cols}": (colour, (0, (6, 2, 1, 2))) for cols in (27, 29)
+                 for k, colour in (("mirror", "tab:green"), ("none", "tab:red"), ("mirror_chi16", "tab:orange"))}}
     for col, inv in enumerate(resolutions):
         for name, c in sorted(runs.items()):
             if c["inv_dx"] != inv:
@@ -207,13 +209,15 @@ def plot_long_runs(cases: dict, t_end: float):
             axes[0, col].semilogy(t[1:], ke[1:], color=colour, ls=line, lw=0.8, label=label)
             if c.get("base_width"):
                 axes[1, col].plot(t, c["base_width"], color=colour, ls=line, lw=0.8)
-        axes[0, col].set_title(f"90°, Δx = 1/{inv}, 2 × 1 channel (*_wide: 3 × 1.5; free drop: KE halved)", fontsize=9)
+        axes[0, col].set_title(f"90°, Δx = 1/{inv}", fontsize=9)
         axes[0, col].legend(fontsize=7)
         axes[1, col].set_xlabel("t")
         axes[1, col].set_visible(any(c["inv_dx"] == inv and c.get("base_width") for c in runs.values()))
     axes[0, 0].set_ylabel("drop kinetic energy")
     axes[1, 0].set_ylabel("base width")
-    fig.tight_layout()
+    fig.suptitle("2 × 1 channel, 30 columns unless named (*_wide: 3 × 1.5, *_w29: 29 columns); free drop: KE halved",
+                 fontsize=9)
+    fig.tight_layout(rect=(0, 0, 1, 0.96))
     fig.savefig(HERE / "results" / "mirror_point_long.png", dpi=110)
 
 

@@ -141,7 +141,8 @@ def sessile_drop(**kwargs):
                               10⁴× quieter than the original method at Δx = 1/20 — 64× at 1/30
                               over t ∈ [30, 40] and 30× at 1/40 over t ∈ [12, 16], where bursts
                               recur (a sideways mode growing from round-off; chi_factor=16:
-                              1 120× at 1/30 but 2 400× at 1/20, one run each), as quiet as a
+                              980–1 690× for three drops at 1/30, 300× at 1/40, but 2 400× at
+                              1/20 and the 90° angle 0.8°–1.7° high), as quiet as a
                               free drop with no wall — and the angles at 60°, 90°, 120° within 1°
                               of Young at Δx = 1/20, 1/30 and 1/40, experiments/README.md);
       no_slip=True            no-slip (True) or free-slip walls;
