@@ -143,7 +143,8 @@ def plot_resolution(data: dict, t_min: float = 25.0):
         mid = (lo + hi) / 2
         colour, shift, label = {("mirror", CHI_FACTOR): ("tab:green", 0.0006, "mirror point (default)"),
                                 ("shepard", CHI_FACTOR): ("tab:blue", -0.0006, "Shepard"),
-                                ("mirror", 2 * CHI_FACTOR): ("tab:purple", 0.0012, "mirror point, χ × 2")}[
+                                ("mirror", 2 * CHI_FACTOR): ("tab:purple", 0.0012, "mirror point, χ × 2"),
+                                ("mirror", 4 * CHI_FACTOR): ("tab:orange", 0.0018, "mirror point, χ × 4")}[
             (average, chi_factor)]
         ax = axes[angles.index(young)]
         ax.errorbar(1 / inv + shift, mid, yerr=[[mid - lo], [hi - mid]], color=colour, marker="o", capsize=3,
@@ -154,12 +155,14 @@ def plot_resolution(data: dict, t_min: float = 25.0):
               f"({other['start']}) | {mid:+.2f}° | {hi - lo:.2f}° | {cost:.0f} s |")
     quiet = OUT.with_name("mirror_point.json")  # the 90° mirror drops: one start, the 2 × 1 box, t = 16
     if quiet.exists() and 90 in angles:
-        from mirror_point import MIRROR, MIRROR_CHI8, T_END  # the keywords and end time its cases record
+        from mirror_point import MIRROR, MIRROR_CHI8, MIRROR_CHI16, T_END  # the keywords and end time its cases record
         cases = [c for c in json.loads(quiet.read_text())["cases"].values() if c["t_end"] == T_END]
-        for keywords, colour, name in ((MIRROR, "tab:green", "mirror"), (MIRROR_CHI8, "tab:purple", "mirror, χ × 2")):
-            for c in sorted((c for c in cases if c["scene_keywords"] == keywords), key=lambda c: c["inv_dx"]):
+        for keywords, colour, name in ((MIRROR, "tab:green", "mirror"), (MIRROR_CHI8, "tab:purple", "mirror, χ × 2"),
+                                       (MIRROR_CHI16, "tab:orange", "mirror, χ × 4")):
+            runs = sorted((c for c in cases if c["scene_keywords"] == keywords), key=lambda c: c["inv_dx"])
+            for i, c in enumerate(runs):
                 axes[angles.index(90)].scatter(1 / c["inv_dx"], c["angle_last_quarter"] - 90, color=colour, marker="^",
-                                               label=f"{name}, 2 × 1 box, t = 16" if c["inv_dx"] == 20 else None)
+                                               label=f"{name}, 2 × 1 box, t = 16" if i == 0 else None)
                 print(f"| 90° | {name}, 2 × 1 box, t = 16 | {c['inv_dx']} | {c['angle_last_quarter']:.2f}° | – | "
                       f"{c['angle_last_quarter'] - 90:+.2f}° (one start) | – | {c['wall_s']:.0f} s |")
     for ax, young in zip(axes, angles):
