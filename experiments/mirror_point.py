@@ -67,10 +67,10 @@ FREE = {"free": {"scene": "periodic_drop"}, "free_chi8": {"scene": "periodic_dro
         "free_chi16": {"scene": "periodic_drop", "chi_factor": 16.0}}
 CASES.update({name + ("" if inv_dx == 20 else f"_dx{inv_dx}"): (inv_dx, kw)
               for inv_dx in (20, 30, 40) for name, kw in FREE.items()})
-# the 90° drop at Δx = 1/30 with 27 or 29 columns (405, 435 particles) instead of the paper's 30: their
-# sideways mode is still at round-off at t = 12 (experiments/README.md); does it stay there?
-CASES.update({f"{name}_w{cols}_90_dx30": (30, dict(kw, width=cols / 30))
-              for cols in (27, 29) for name, kw in (("mirror", MIRROR), ("none", NONE), ("mirror_chi16", MIRROR_CHI16))})
+# the 90° drop at Δx = 1/30 with 29 columns (435 particles) instead of the paper's 30: its sideways mode is
+# still at round-off at t = 12, yet grows later at the same rate (experiments/README.md, "Not the drop's particle count")
+CASES.update({f"{name}_w29_90_dx30": (30, dict(kw, width=29 / 30))
+              for name, kw in (("mirror", MIRROR), ("none", NONE), ("mirror_chi16", MIRROR_CHI16))})
 T_END = 16.0
 
 
@@ -196,7 +196,7 @@ def plot_long_runs(cases: dict, t_end: float):
               "free_h13": ("0.5", ":"), "free_dt05": ("tab:blue", "-."), "mirror_chi8": ("tab:purple", "--"),
               "mirror_chi16": ("tab:orange", "-"), "none_chi16": ("tab:brown", "--"), "free_chi16": ("0.3", "-."),
               "free_delta4": ("tab:cyan", "-"), "mirror_chi16_wide": ("tab:orange", ":"), "none_wide": ("tab:red", ":"),
-              **{f"{k}_w{cols}": (colour, (0, (6, 2, 1, 2))) for cols in (27, 29)
+              **{f"{k}_w29": (colour, (0, (6, 2, 1, 2)))
                  for k, colour in (("mirror", "tab:green"), ("none", "tab:red"), ("mirror_chi16", "tab:orange"))}}
     for col, inv in enumerate(resolutions):
         for name, c in sorted(runs.items()):
