@@ -195,9 +195,8 @@ def plot_long_runs(cases: dict, t_end: float):
     styles = {"none": ("tab:red", "-"), "mirror": ("tab:green", "-"), "free": ("k", "-"), "free_chi8": ("0.5", "--"),
               "free_h13": ("0.5", ":"), "free_dt05": ("tab:blue", "-."), "mirror_chi8": ("tab:purple", "--"),
               "mirror_chi16": ("tab:orange", "-"), "none_chi16": ("tab:brown", "--"), "free_chi16": ("0.3", "-."),
-              "free_delta4": ("tab:cyan", "-"), "mirror_chi16_wide": ("tab:orange", ":"), "none_wide": ("tab:red", ":"),
-              **{f"{k}_w29": (colour, (0, (6, 2, 1, 2)))
-                 for k, colour in (("mirror", "tab:green"), ("none", "tab:red"), ("mirror_chi16", "tab:orange"))}}
+              "free_delta4": ("tab:cyan", "-"), "mirror_chi16_wide": ("tab:orange", ":"), "none_wide": ("tab:red", ":")}
+    styles.update({f"{k}_w29": (styles[k][0], (0, (6, 2, 1, 2))) for k in ("mirror", "none", "mirror_chi16")})
     for col, inv in enumerate(resolutions):
         for name, c in sorted(runs.items()):
             if c["inv_dx"] != inv:

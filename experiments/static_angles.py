@@ -133,6 +133,14 @@ def plot_resolution(data: dict, t_min: float = 25.0):
             groups.setdefault(key, {})[c["start"]] = c
     angles = sorted({k[0] for k in groups})
     fig, axes = plt.subplots(1, len(angles), figsize=(3.6 * len(angles), 3.4), sharey=True)
+    styles = {("mirror", CHI_FACTOR): ("tab:green", 0.0006, "mirror point (default)"),  # colour, Δx shift, label
+              ("shepard", CHI_FACTOR): ("tab:blue", -0.0006, "Shepard"),
+              ("mirror", 2 * CHI_FACTOR): ("tab:purple", 0.0012, "mirror point, χ × 2"),
+              ("mirror", 4 * CHI_FACTOR): ("tab:orange", 0.0018, "mirror point, χ × 4")}
+
+    def chi_suffix(chi_factor):
+        return "" if chi_factor == CHI_FACTOR else f", χ × {chi_factor / CHI_FACTOR:g}"
+
     print("| Young | wall average | 1/Δx | rectangle | other start | midpoint − Young | gap | wall time per run |")
     print("|---|---|---|---|---|---|---|---|")
     for (young, average, chi_factor, inv), starts in sorted(groups.items()):
@@ -141,15 +149,11 @@ def plot_resolution(data: dict, t_min: float = 25.0):
         lo, hi = sorted(c["angle"] - young for c in starts.values())
         other = next(c for k, c in starts.items() if k != "rectangle")
         mid = (lo + hi) / 2
-        colour, shift, label = {("mirror", CHI_FACTOR): ("tab:green", 0.0006, "mirror point (default)"),
-                                ("shepard", CHI_FACTOR): ("tab:blue", -0.0006, "Shepard"),
-                                ("mirror", 2 * CHI_FACTOR): ("tab:purple", 0.0012, "mirror point, χ × 2"),
-                                ("mirror", 4 * CHI_FACTOR): ("tab:orange", 0.0018, "mirror point, χ × 4")}[
-            (average, chi_factor)]
+        colour, shift, label = styles[(average, chi_factor)]
         ax = axes[angles.index(young)]
         ax.errorbar(1 / inv + shift, mid, yerr=[[mid - lo], [hi - mid]], color=colour, marker="o", capsize=3,
                     label=label if inv == 20 else None)
-        average += "" if chi_factor == CHI_FACTOR else f", χ × {chi_factor / CHI_FACTOR:g}"
+        average += chi_suffix(chi_factor)
         cost = np.mean([c["wall_time_s"] for c in starts.values()])
         print(f"| {young}° | {average} | {inv} | {starts['rectangle']['angle']:.2f}° | {other['angle']:.2f}° "
               f"({other['start']}) | {mid:+.2f}° | {hi - lo:.2f}° | {cost:.0f} s |")
@@ -157,8 +161,9 @@ def plot_resolution(data: dict, t_min: float = 25.0):
     if quiet.exists() and 90 in angles:
         from mirror_point import MIRROR, MIRROR_CHI8, MIRROR_CHI16, T_END  # the keywords and end time its cases record
         cases = [c for c in json.loads(quiet.read_text())["cases"].values() if c["t_end"] == T_END]
-        for keywords, colour, name in ((MIRROR, "tab:green", "mirror"), (MIRROR_CHI8, "tab:purple", "mirror, χ × 2"),
-                                       (MIRROR_CHI16, "tab:orange", "mirror, χ × 4")):
+        for keywords in (MIRROR, MIRROR_CHI8, MIRROR_CHI16):
+            chi_factor = keywords.get("chi_factor", CHI_FACTOR)
+            colour, name = styles[("mirror", chi_factor)][0], "mirror" + chi_suffix(chi_factor)
             runs = sorted((c for c in cases if c["scene_keywords"] == keywords), key=lambda c: c["inv_dx"])
             for i, c in enumerate(runs):
                 axes[angles.index(90)].scatter(1 / c["inv_dx"], c["angle_last_quarter"] - 90, color=colour, marker="^",
