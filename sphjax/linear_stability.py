@@ -14,8 +14,9 @@ round-off, ``Re s`` its growth rate. `linear_modes` returns the rightmost eigenv
 eigenvectors, so that a run's growth "from nothing" can be named (which particles, which
 symmetry) without running it to t = 40.
 
-The eigenproblem is dense: 2·d·n_fluid unknowns, O((2 d n)³) work — a minute for 1 600
-particles in 2-D on one core, `MAX_UNKNOWNS` at most. The base state should be at rest or
+The eigenproblem is dense: 2·d·n_fluid unknowns, O((2 d n)³) work, `MAX_UNKNOWNS` at most. On
+this project's 2-core machine: 6 s for 144 particles, 2.6 min for 1 600 (Jacobian 49 s,
+eigenproblem 107 s), 10 min for 1 800 with another run sharing the cores. The base state should be at rest or
 nearly so (a relaxed drop); about a moving state the rates describe only times short against
 its change. What the rates of the square lattice, the relaxed drops and the walls are, and how
 they compare with the growth measured in long runs: experiments/README.md, "Linear stability".
@@ -32,7 +33,7 @@ from .host_loop import search_for
 from .model import Scene, State
 from .physics.forces import acceleration
 
-MAX_UNKNOWNS = 16_000  # 2·d·n_fluid: the dense eigenproblem's memory (8 GiB of complex128) and time
+MAX_UNKNOWNS = 16_000  # 2·d·n_fluid: the system (2 GB of float64) and its eigenvectors (4 GB of complex128)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -70,11 +71,10 @@ def linearised_dynamics(scene: Scene, state: State | None = None, batch: int = 1
                          f"MAX_UNKNOWNS = {MAX_UNKNOWNS} (the eigenproblem is dense): use a coarser dx or a smaller box")
     nbrs = search_for(model).allocate(state.position)
     x0, v0 = state.position, state.velocity
-    previous = state.pressure if model.walls else None
 
     def fluid_acceleration(xf, vf):
         x, v = x0.at[fluid].set(xf), v0.at[fluid].set(vf)
-        return acceleration(x, v, nbrs, particles, params, model, previous)[0][fluid]
+        return acceleration(x, v, nbrs, particles, params, model, state.pressure)[0][fluid]
 
     base = (x0[fluid], v0[fluid])
     tangent = jax.jit(jax.vmap(lambda tx, tv: jax.jvp(fluid_acceleration, base, (tx, tv))[1]))
