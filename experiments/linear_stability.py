@@ -5,12 +5,13 @@ forbids growing exponentially from round-off. This script computes the growth ra
 the eigenvalues s of the linearised dynamics d/dt[δx, δv] = [[0, I], [K, D]][δx, δv] about a
 configuration, and where each mode lives.
 
-* ``lattice_dx20``, ``lattice_dx30``: one fluid on the uniform square lattice in a periodic 1 × 1 box (two phases of
-  equal density and viscosity, no surface tension: an exact equilibrium at pressure χ), for
+* ``lattice_dx20``, ``lattice_dx30``: one fluid on the uniform square lattice in a periodic 1 × 1
+  box (two phases of equal density and viscosity, no surface tension: an exact equilibrium at
+  pressure χ), for
   background pressures χ = factor × the 90° sessile drop's (Δx = 1/20 and 1/30), the viscosity
   tripled, the hexagonal lattice of the same area per particle, and kernel widths h = 1.1–1.5 Δx.
-* ``drops``: the relaxed states at t = 10 of the free drop (Fig. 5's symmetric reference) and
-  of the 90° sessile drop with the mirror point, against the growth rates measured in their
+* ``free_dx20``, ``mirror_dx20``, ``mirror_dx30``: the relaxed states at t = 10 of the free drop
+  (Fig. 5's symmetric reference) and of the 90° sessile drop with the mirror point, against the growth rates measured in their
   runs to t = 40 (results/mirror_point.json). For each of the fastest modes: its parity under
   the drop's mirror (and, for the free drop, the 90° rotation that forbids m = 2), the share of
   its displacement in the drop, near the wall and near the contact points, and where it is.
@@ -19,8 +20,8 @@ configuration, and where each mode lives.
     python experiments/linear_stability.py --cases lattice_dx20 free_dx20   # some, merged into the JSON
     python experiments/linear_stability.py --plot                  # results/linear_stability.png
 
-Results: results/linear_stability.json (with the wall time of each step: the run to t = 10,
-the Jacobian, the eigenproblem).
+Results: results/linear_stability.json, with the wall time of each lattice and, for each drop,
+of the run to t = 10 and of the modes (the Jacobian and the eigenproblem).
 """
 from __future__ import annotations
 
