@@ -161,3 +161,19 @@ def test_the_mirror_average_is_differentiable():
     for name in ("sigma_1w", "sigma_2w"):
         assert abs(grads[name]) > 1e-3
         assert grads[name] == pytest.approx(grads_d[name], rel=1e-4, abs=1e-6)
+
+
+def test_the_force_has_a_finite_derivative_with_a_fluid_particle_on_a_mirror_point():
+    """On the initial lattice every fluid particle of the first rows sits exactly on the mirror
+    point of a wall particle (r_m = 0): the derivative of the accelerations with respect to the
+    positions must be finite there (W'(0) = 0), as it is one step later."""
+    from sphjax.linear_stability import linearised_dynamics
+    scene = sessile_drop(dx=1 / 20, box_width=0.8, box_height=0.4, width=0.2, height=0.1, wall_average="mirror")
+    x = np.asarray(scene.state.position)
+    mirror_points = x[np.asarray(scene.particles.wall_ids)] + np.asarray(scene.particles.wall_mirror)
+    fluid = x[~np.asarray(scene.particles.is_wall)]
+    on_mirror = np.min(np.linalg.norm(mirror_points[:, None] - fluid[None], axis=-1), axis=1) < 1e-12
+    assert on_mirror.sum() >= len(fluid) // 8  # the premise: many walls' mirror points hold a particle
+    stiffness, damping, _ = linearised_dynamics(scene)
+    assert np.isfinite(stiffness).all() and np.isfinite(damping).all()
+    assert np.abs(stiffness).max() > 0
