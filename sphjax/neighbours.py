@@ -170,6 +170,13 @@ class Pairs:
         return self.f[..., None] * self.x_ij
 
 
+def safe_sqrt(r2):
+    """√r² with the derivative 0, not NaN, where r² = 0 (a padding pair, a particle on the point
+    it is measured from): the kernels' W'(0) = 0 makes that the right value."""
+    nonzero = r2 > 0
+    return jnp.where(nonzero, jnp.sqrt(jnp.where(nonzero, r2, 1.0)), 0.0)
+
+
 def pair_geometry(position, nbrs, model: Model) -> Pairs:
     """Pair vectors, distances and kernel values for the current neighbour list."""
     idx = nbrs.idx
@@ -177,9 +184,7 @@ def pair_geometry(position, nbrs, model: Model) -> Pairs:
     listed = idx < n
     disp = displacement_fn(model.domain)
     x_ij = jnp.where(listed[..., None], disp(position[:, None, :], position[idx]), 0.0)
-    r2 = jnp.sum(x_ij**2, axis=-1)
-    nonzero = r2 > 0
-    r = jnp.where(nonzero, jnp.sqrt(jnp.where(nonzero, r2, 1.0)), 0.0)
+    r = safe_sqrt(jnp.sum(x_ij**2, axis=-1))
     mask = listed & (r < model.cutoff)
     w = jnp.where(mask, quintic_w(r, model.h, model.dim), 0.0)
     f = jnp.where(mask, quintic_f(r, model.h, model.dim), 0.0)

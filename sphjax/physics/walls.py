@@ -39,7 +39,7 @@ import jax.numpy as jnp
 
 from ..kernels import quintic_w
 from ..model import Model, Params, Particles
-from ..neighbours import Pairs
+from ..neighbours import Pairs, safe_sqrt
 
 MIRROR_H = 0.5  # h_m / Δx of the mirror-point weights ("mirror"); 0.75 and 1 were noisier at 90°
 
@@ -82,10 +82,8 @@ def wall_neighbours(pairs: Pairs, particles: Particles, model: Model) -> WallNei
         # any particle moves skin/2, so every pair within cutoff + skin/2 is listed
         reach = rows.listed & (rows.r < model.cutoff + 0.5 * model.skin * model.dx)
         mirror = particles.wall_mirror.astype(rows.x_ij.dtype)
-        r2 = jnp.sum((rows.x_ij + mirror[:, None, :]) ** 2, axis=-1)  # x_ij = x_w − x_f
-        # a fluid particle on a mirror point (every one of the first rows on the initial lattice):
-        # r_m = 0 with a finite derivative (W'(0) = 0), not the NaN of d√r² at 0
-        r_m = jnp.where(r2 > 0, jnp.sqrt(jnp.where(r2 > 0, r2, 1.0)), 0.0)
+        # x_ij = x_w − x_f; safe at r_m = 0, where the initial lattice puts the first rows' particles
+        r_m = safe_sqrt(jnp.sum((rows.x_ij + mirror[:, None, :]) ** 2, axis=-1))
         w = jnp.where(fluid & reach, quintic_w(r_m, MIRROR_H * model.dx, model.dim), 0.0)
         total = rows.sum(w)
         g = jnp.where((total > 0)[:, None], mirror, 0.0)
