@@ -41,18 +41,20 @@ DROPS = {"free_dx20": (20, "free", {}, "free_t40"),
          "mirror_dx20": (20, "sessile", {"wall_average": "mirror"}, "mirror_90_t40"),
          "mirror_dx30": (30, "sessile", {"wall_average": "mirror"}, "mirror_90_dx30_t40")}
 # the χ sweep (in units of the sessile drop's χ), η × 3, the hexagonal lattice, and the kernel width h/Δx
-LATTICE_VARIANTS = ([dict(chi=f) for f in (0.0, 0.5, 1.0, 2.0, 4.0)] + [dict(eta=0.3)]
-                    + [dict(lattice="hexagonal", chi=f) for f in (1.0, 4.0)]
+LATTICE_VARIANTS = ([dict(chi_factor_of_default=f) for f in (0.0, 0.5, 1.0, 2.0, 4.0)] + [dict(eta=0.3)]
+                    + [dict(lattice="hexagonal", chi_factor_of_default=f) for f in (1.0, 4.0)]
                     + [dict(h_factor=f) for f in (1.1, 1.2, 1.25, 1.3, 1.35, 1.4, 1.5)])
-LATTICE_DEFAULTS = dict(chi=1.0, eta=0.1, lattice="square", h_factor=1.0)
+LATTICE_DEFAULTS = dict(chi_factor_of_default=1.0, eta=0.1, lattice="square", h_factor=1.0)
 LATTICES = {"lattice_dx20": 20, "lattice_dx30": 30}
 
 
-def hexagonal_lattice(columns: int, rows: int, dx: float):
-    """A hexagonal lattice with Δx² per particle (spacing a = Δx (2/√3)^½, rows a√3/2 apart), an
-    even number of rows so that it is periodic in both axes, and its box."""
+def hexagonal_lattice(length: float, dx: float):
+    """A hexagonal lattice with Δx² per particle (spacing a = Δx (2/√3)^½, rows a√3/2 apart) filling
+    about ``length`` × ``length`` with an even number of rows, so that it is periodic in both axes,
+    and its box."""
     a = dx * (2 / np.sqrt(3)) ** 0.5
     s = a * np.sqrt(3) / 2
+    columns, rows = round(length / a), 2 * round(length / (2 * s))
     i, j = np.meshgrid(np.arange(columns), np.arange(rows), indexing="xy")
     x = np.stack([(i + 0.5 * (j % 2) + 0.25) * a, (j + 0.5) * s], axis=-1).reshape(-1, 2)
     return x, (columns * a, rows * s)
@@ -60,25 +62,20 @@ def hexagonal_lattice(columns: int, rows: int, dx: float):
 
 def uniform_fluid(inv_dx: int, chi: float, eta: float = 0.1, lattice: str = "square", h_factor: float = 1.0):
     """One fluid at rest on a periodic ``lattice`` ("square": the 1 × 1 box; "hexagonal": ≈ 1 × 1) at
-    background pressure ``chi``, viscosity ``eta`` and h = ``h_factor`` Δx."""
-    import jax.numpy as jnp
+    background pressure ``chi``, viscosity ``eta`` and h = ``h_factor`` Δx; the hexagonal one with the
+    square one's sound speed and step."""
     import sphjax
-    from sphjax.model import Domain, Particles
+    from sphjax.model import Domain
+    from sphjax.scenes.base import assemble, sigma_matrix
     scene = sphjax.scenes.periodic_drop(dx=1 / inv_dx, box=1.0, radius=0.25, chi=chi, eta_drop=eta, eta_ambient=eta,
                                         h_factor=h_factor)
-    scene = scene.replace(model=scene.model.replace(surface_tension=False))
     if lattice == "square":
-        return scene
-    dx = 1 / inv_dx
-    a = dx * (2 / np.sqrt(3)) ** 0.5
-    x, box = hexagonal_lattice(round(1 / a), 2 * round(1 / (a * np.sqrt(3))), dx)  # ≈ 1 × 1
-    n = len(x)
-    particles = Particles.of(np.zeros(n, np.int32), np.full(n, float(scene.particles.mass[0])), np.zeros(n, bool))
-    model = scene.model.replace(domain=Domain((0.0, 0.0), box, (True, True)))
-    zeros = jnp.zeros((n, 2))
-    state = scene.state.replace(position=jnp.asarray(x), velocity=zeros, acceleration=zeros, density=jnp.ones(n),
-                                pressure=jnp.full(n, chi))
-    return scene.replace(model=model, particles=particles, state=state)
+        return scene.replace(model=scene.model.replace(surface_tension=False))
+    x, box = hexagonal_lattice(1.0, 1 / inv_dx)
+    return assemble(name="uniform_hexagonal", kwargs={}, position=x, phase=np.zeros(len(x), np.int32),
+                    is_wall=np.zeros(len(x), bool), domain=Domain((0.0, 0.0), box, (True, True)), dx=1 / inv_dx,
+                    h_factor=h_factor, rho0=[1.0], eta=[eta], sigma=sigma_matrix(1, False), gravity=(0.0, 0.0),
+                    length=0.25, chi=chi, sound_speed=scene.info["sound_speed"], dt=float(scene.params.dt))
 
 
 def run_lattice(inv_dx: int) -> dict:
@@ -90,8 +87,9 @@ def run_lattice(inv_dx: int) -> dict:
     for variant in LATTICE_VARIANTS:
         v = dict(LATTICE_DEFAULTS, **variant)
         started = time.time()
-        scene = uniform_fluid(inv_dx, v["chi"] * chi0, v["eta"], v["lattice"], v["h_factor"])
-        rows.append({"inv_dx": inv_dx, **v, "chi_factor_of_default": v["chi"], "chi": v["chi"] * chi0,
+        chi = v["chi_factor_of_default"] * chi0
+        scene = uniform_fluid(inv_dx, chi, v["eta"], v["lattice"], v["h_factor"])
+        rows.append({"inv_dx": inv_dx, **v, "chi": chi,
                      "max_growth_rate": linear_modes(scene, n_modes=1).max_growth_rate, "wall_s": time.time() - started})
         print(rows[-1])
     return {"rows": rows}
@@ -159,7 +157,7 @@ def run_drop(name: str) -> dict:
     modes = linear_modes(scene, state, n_modes=N_MODES)
     done = time.time()
     fluid = modes.fluid
-    x, v = np.asarray(state.position)[fluid], np.asarray(state.velocity)[fluid]
+    x = np.asarray(state.position)[fluid]
     phase = np.asarray(scene.particles.phase)[fluid]
     measured = None
     runs = json.loads((HERE / "results" / "mirror_point.json").read_text())["cases"]
@@ -167,7 +165,7 @@ def run_drop(name: str) -> dict:
         run = runs[measured_run]
         measured = run["growth_rates"] if kind == "free" else {"drop_velocity_x": run["growth_rate_drop_velocity_x"]}
     return {"inv_dx": inv_dx, "kind": kind, "scene_keywords": kw, "t_relax": T_RELAX, "n_fluid": int(len(fluid)),
-            "ke_at_t_relax": float(0.5 * np.sum(np.asarray(scene.particles.mass)[fluid] * np.sum(v**2, 1))),
+            "ke_at_t_relax": float(np.sum(sphjax.observables.kinetic_energy(state, scene.particles, scene.model))),
             "max_acceleration_at_t_relax": float(np.abs(np.asarray(state.acceleration)[fluid]).max()),
             "n_unstable_of_shown": int(np.sum(modes.rates.real > 0.05)), "measured_growth_rates": measured,
             "measured_in": measured_run, "modes": describe_modes(modes, x, phase, scene, kind),
@@ -193,10 +191,13 @@ def plot():
     fig, axes = plt.subplots(1, 4, figsize=(20, 4.6))
     rows = [r for name in LATTICES if name in cases for r in cases[name]["rows"]]
     colours = {20: "tab:blue", 30: "tab:orange"}
-    plain = dict(eta=0.1, lattice="square", h_factor=1.0)
+
+    def varies_only(row, key):  # the row differs from LATTICE_DEFAULTS in ``key`` at most
+        return all(row[k] == v for k, v in LATTICE_DEFAULTS.items() if k != key)
+
     for inv_dx, colour in colours.items():
         mine = [r for r in rows if r["inv_dx"] == inv_dx]
-        sweep = [r for r in mine if all(r[k] == v for k, v in plain.items())]
+        sweep = [r for r in mine if varies_only(r, "chi_factor_of_default")]
         axes[0].plot([r["chi"] for r in sweep], [r["max_growth_rate"] for r in sweep], "o-", color=colour,
                      label=f"square, Δx = 1/{inv_dx}")
         for r in mine:
@@ -206,8 +207,7 @@ def plot():
                 shown = label in axes[0].get_legend_handles_labels()[1]
                 axes[0].plot(r["chi"], r["max_growth_rate"], marker, color=colour, mfc="none", ms=9,
                              label=None if shown else label)
-        widths = sorted((r for r in mine if r["lattice"] == "square" and r["eta"] == 0.1 and r["chi_factor_of_default"] == 1.0),
-                        key=lambda r: r["h_factor"])
+        widths = sorted((r for r in mine if varies_only(r, "h_factor")), key=lambda r: r["h_factor"])
         axes[1].plot([r["h_factor"] for r in widths], [r["max_growth_rate"] for r in widths], "o-", color=colour,
                      label=f"Δx = 1/{inv_dx}")
     axes[0].set(xlabel="background pressure χ", ylabel="fastest growth rate Re s",
