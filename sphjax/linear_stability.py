@@ -17,8 +17,8 @@ symmetry) without running it to t = 40.
 The eigenproblem is dense: 2·d·n_fluid unknowns, O((2 d n)³) work, `MAX_UNKNOWNS` at most. On
 this project's 2-core machine: 6 s for 144 particles, 2.6 min for 1 600 (Jacobian 49 s,
 eigenproblem 107 s), 10 min for 1 800 with another run sharing the cores. The base state
-should be at rest or nearly so (a relaxed drop); about a moving state the rates describe only times short against
-its change. What the rates of the square lattice and of the relaxed drops are, and how
+should be at rest or nearly so (a relaxed drop); about a moving state the rates describe only
+times short against its change. What the rates of the square lattice and of the relaxed drops are, and how
 they compare with the growth measured in long runs: experiments/README.md, "Linear stability".
 """
 from __future__ import annotations
@@ -62,6 +62,8 @@ class LinearModes:
 def linearised_dynamics(scene: Scene, state: State | None = None, batch: int = 128):
     """K = ∂a/∂x and D = ∂a/∂v of the fluid particles at ``state`` (default ``scene.state``),
     ``[d n, d n]`` numpy arrays, and the fluid indices ``[n]``; `linear_modes` for the equations."""
+    if not (isinstance(batch, (int, np.integer)) and batch >= 1):
+        raise ValueError(f"batch must be an integer >= 1 (tangents per evaluation), got {batch!r}")
     state = scene.state if state is None else state
     model, particles, params = scene.model, scene.particles, scene.params
     fluid = np.flatnonzero(~np.asarray(particles.is_wall))

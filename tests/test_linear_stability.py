@@ -73,6 +73,8 @@ def test_bad_arguments_are_named():
     scene = _uniform_lattice()
     with pytest.raises(ValueError, match="n_modes"):
         linear_modes(scene, n_modes=0)
+    with pytest.raises(ValueError, match="batch"):
+        linearised_dynamics(scene, batch=0)
     big = sphjax.scenes.periodic_drop(dx=1 / 60, box=1.2, radius=0.3)
     with pytest.raises(ValueError, match="MAX_UNKNOWNS"):
         linearised_dynamics(big)
