@@ -86,6 +86,14 @@ def shift_fn(domain: Domain):
     return shift
 
 
+def _int32_candidates(idx):
+    """The candidate indices as int32, the dtype of the list jax-md writes them into. Without a
+    cell list (a box under three cutoffs wide) jax-md's candidates are ``arange(N)``, int64 with
+    x64 enabled, and its pruning scatters them into an int32 array: a FutureWarning in JAX 0.10
+    that later JAX releases make an error."""
+    return idx.astype(jnp.int32)
+
+
 @dataclasses.dataclass(frozen=True)
 class NeighbourSearch:
     """jax-md's neighbour-list functions for a model; positions are taken relative to lo."""
@@ -103,6 +111,7 @@ class NeighbourSearch:
             dr_threshold=m.skin * m.dx,
             capacity_multiplier=self.capacity_multiplier,
             format=partition.Dense,
+            custom_mask_function=_int32_candidates,
         )
 
     def _local(self, position):
