@@ -21,6 +21,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .kernels import KERNELS
+
 CONTACT_LINE_TREATMENTS = ("none", "image", "smooth_image")
 WALL_STRESS_VARIANTS = ("0", "A", "B", "C", "S")
 WALL_PRESSURE_RULES = ("traction", "adami")
@@ -174,6 +176,7 @@ class Model:
     dim            spatial dimension (2 or 3).
     n_phases       number of fluid phases P.
     dx, h          initial spacing and smoothing length (cutoff 3h).
+    kernel         "quintic" (the spline, default) or "wendland_c4" (`kernels`), both of support 3h.
     domain         the `Domain`.
     walls          wall particles exist (wall BC, wall phase in the σ matrix).
     gravity        a body-force term exists.
@@ -227,6 +230,7 @@ class Model:
     dtype: str = "float64"
     skin: float = 0.5
     gamma: float = 7.0
+    kernel: str = "quintic"
 
     def __post_init__(self):
         if self.dim not in (1, 2, 3):
@@ -243,6 +247,10 @@ class Model:
             raise ValueError(f"wall_average must be one of {WALL_AVERAGES}, got {self.wall_average!r}")
         if self.dtype not in DTYPES:
             raise ValueError(f"dtype must be one of {DTYPES}, got {self.dtype!r}")
+        if self.kernel not in KERNELS:
+            raise ValueError(f"kernel must be one of {KERNELS}, got {self.kernel!r}")
+        if self.kernel == "wendland_c4" and self.dim == 1:
+            raise ValueError("kernel='wendland_c4' needs dim 2 or 3 (its 1-D form is another function)")
         if not self.dx > 0 or not self.h > 0:
             raise ValueError(f"dx and h must be > 0, got dx={self.dx}, h={self.h}")
         if self.contact_line != "none" and not self.walls:

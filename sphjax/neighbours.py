@@ -17,7 +17,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .kernels import quintic_f, quintic_w
+from .kernels import kernel_functions
 from .model import Domain, Model
 
 
@@ -195,6 +195,7 @@ def pair_geometry(position, nbrs, model: Model) -> Pairs:
     x_ij = jnp.where(listed[..., None], disp(position[:, None, :], position[idx]), 0.0)
     r = safe_sqrt(jnp.sum(x_ij**2, axis=-1))
     mask = listed & (r < model.cutoff)
-    w = jnp.where(mask, quintic_w(r, model.h, model.dim), 0.0)
-    f = jnp.where(mask, quintic_f(r, model.h, model.dim), 0.0)
+    kernel_w, kernel_f, _ = kernel_functions(model.kernel)
+    w = jnp.where(mask, kernel_w(r, model.h, model.dim), 0.0)
+    f = jnp.where(mask, kernel_f(r, model.h, model.dim), 0.0)
     return Pairs(idx=idx, listed=listed, mask=mask, x_ij=x_ij, r=r, w=w, f=f)

@@ -166,3 +166,48 @@ def test_lattice_sum(dim, h_factor, expected):
     r = np.linalg.norm(offsets * dx, axis=1)
     total = dx**dim * float(np.sum(w_of(r, h, dim)))
     assert total == pytest.approx(expected, abs=2e-6)
+
+
+# ----------------------------------------------------------------------------- Wendland C4
+
+WENDLAND_DIMS = (2, 3)
+
+
+def wendland_w(r, h, dim):
+    return np.asarray(kernels.wendland_c4_w(np.asarray(r, dtype=np.float64), h, dim))
+
+
+def wendland_f(r, h, dim):
+    return np.asarray(kernels.wendland_c4_f(np.asarray(r, dtype=np.float64), h, dim))
+
+
+@pytest.mark.parametrize("dim", WENDLAND_DIMS)
+@pytest.mark.parametrize("h", [1.0, 0.037])
+def test_wendland_c4_normalisation_integral_is_one(dim, h):
+    value, _ = integrate.quad(lambda r: SPHERE[dim] * r ** (dim - 1) * float(wendland_w(r, h, dim)),
+                              0.0, 3.0 * h, epsabs=0.0, epsrel=1e-12, limit=200)
+    assert value == pytest.approx(1.0, rel=1e-9)
+
+
+@pytest.mark.parametrize("dim", WENDLAND_DIMS)
+@pytest.mark.parametrize("h", [1.0, 0.05])
+def test_wendland_c4_f_times_r_is_the_derivative_of_w(dim, h):
+    """F r = dW/dr by central differences of W (a wrong factor in F's closed form is O(1));
+    F is finite at r = 0 and W, F vanish from r = 3h on."""
+    r = np.linspace(0.01, 3.2, 320) * h
+    step = 1e-5 * h
+    fd = (wendland_w(r + step, h, dim) - wendland_w(r - step, h, dim)) / (2.0 * step)
+    f = wendland_f(r, h, dim)
+    np.testing.assert_allclose(f * r, fd, rtol=0, atol=1e-7 * np.max(np.abs(fd)))
+    assert np.all(f[r < 3.0 * h] < 0.0) and np.all(f[r >= 3.0 * h] == 0.0)
+    assert np.all(wendland_w(r[r >= 3.0 * h], h, dim) == 0.0)
+    assert np.isfinite(float(wendland_f(0.0, h, dim)))
+    w0 = kernels.kernel_functions("wendland_c4")[2](h, dim)
+    assert w0 == pytest.approx(float(wendland_w(0.0, h, dim)), rel=1e-14)
+
+
+def test_kernel_choice_errors_name_the_parameter():
+    with pytest.raises(ValueError, match="kernel must be one of"):
+        kernels.kernel_functions("cubic")
+    with pytest.raises(ValueError, match="dim 2 or 3"):
+        kernels.wendland_c4_normalisation(1, 1.0)

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from ..kernels import quintic_w_origin
+from ..kernels import kernel_functions
 from ..model import Model, Params, Particles
 from ..neighbours import Pairs
 
@@ -15,7 +15,7 @@ def number_density(pairs: Pairs, model: Model, weight=None):
     ω_w = ρ_w/ρ0 fluid particles (`wall_compression`), so that fluid compressed against a wall
     (a hydrostatic column) sees a wall as dense as itself. ``weight=None`` means ω ≡ 1.
     """
-    self_term = quintic_w_origin(model.h, model.dim)  # a Python float: keeps the model's dtype
+    self_term = kernel_functions(model.kernel)[2](model.h, model.dim)  # a Python float: keeps the model's dtype
     w = pairs.w if weight is None else pairs.w * pairs.gather(weight)
     return self_term + pairs.sum(w)
 
