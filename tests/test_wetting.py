@@ -76,6 +76,42 @@ def test_walls_cover_the_cutoff(h_factor):
     assert np.all(x >= np.asarray(lo)) and np.all(x < np.asarray(hi))
 
 
+@pytest.mark.parametrize("h_factor", [1.0, 1.3])
+def test_the_hexagonal_sessile_drop_is_one_lattice_of_fluid_and_walls(h_factor):
+    """lattice="hexagonal": every particle's six nearest neighbours (fluid and wall, across the
+    periodic edge) are a = (2/√3)^½ Δx away, Δx² per particle; the walls cover the cutoff for the
+    first fluid row; the start block holds width·height/Δx² particles to a row's worth; the free
+    reference and the kernel choice follow."""
+    dx = 1 / 20
+    s = sessile_drop(dx=dx, h_factor=h_factor, lattice="hexagonal", kernel="wendland_c4")
+    a = dx * (2 / math.sqrt(3)) ** 0.5
+    x = np.asarray(s.state.position)
+    width = s.model.domain.length[0]
+    d = x[:, None] - x[None]
+    d[..., 0] -= width * np.round(d[..., 0] / width)
+    r = np.sort(np.linalg.norm(d, axis=-1), axis=1)[:, 1:7]
+    interior = np.abs(x[:, 1] - s.info["lid_y"] / 2) < s.info["lid_y"] / 2 + (s.info["wall_rows"] - 1.5) * a
+    np.testing.assert_allclose(r[interior], a, rtol=1e-9)
+    assert width / a == pytest.approx(round(width / a), abs=1e-9)
+    s_row = a * math.sqrt(3) / 2
+    ys = _wall_ys(s)
+    assert -ys.min() == pytest.approx((s.info["wall_rows"] - 0.5) * s_row)
+    # the first fluid row (s/2 above y = 0) reaches 3h − s/2 below it: the next row, at depth
+    # (rows + ½) s, lies beyond, and one row fewer would leave the deepest one out
+    rows = s.info["wall_rows"]
+    assert (rows + 1) * s_row >= s.model.cutoff > rows * s_row
+    assert s.info["n_drop"] == pytest.approx(1.0 * 0.5 / dx**2, abs=1.0 / a)
+    free = sphjax.scenes.symmetric_reference(s)
+    assert free.model.kernel == "wendland_c4" and s.model.kernel == "wendland_c4"
+    xf = np.asarray(free.state.position)
+    box = np.asarray(free.model.domain.length)
+    df = xf[:, None] - xf[None]
+    df -= box * np.round(df / box)
+    np.testing.assert_allclose(np.sort(np.linalg.norm(df, axis=-1), axis=1)[:, 1:7], a, rtol=1e-9)
+    with pytest.raises(ValueError, match="lattice must be one of"):
+        sessile_drop(lattice="hex")
+
+
 @pytest.mark.parametrize("sigmas", [dict(sigma_1w=0.0, sigma_2w=1.5), dict(sigma_1w=2.0, sigma_2w=0.5)])
 def test_no_equilibrium_angle_is_rejected(sigmas):
     with pytest.raises(ValueError, match="no equilibrium") as err:

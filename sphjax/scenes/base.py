@@ -9,11 +9,13 @@ import numpy as np
 
 from .. import scales, validation
 from ..integrate import time_step_limits
+from ..kernels import KERNELS
 from ..model import DTYPES, Domain, Model, Params, Particles, Scene, State
 
 # Keywords every builder accepts on top of its own (check_kwargs lets them through; assemble
 # reads them from the builder's kwargs, so a builder need not pass them on explicitly).
-UNIVERSAL_KWARGS = {"allow_unstable_dt": False}
+UNIVERSAL_KWARGS = {"allow_unstable_dt": False, "kernel": "quintic"}
+LATTICES = ("square", "hexagonal")
 
 
 def lattice(lo, hi, dx: float) -> np.ndarray:
@@ -21,6 +23,27 @@ def lattice(lo, hi, dx: float) -> np.ndarray:
     axes = [lo_a + dx * (np.arange(int(round((hi_a - lo_a) / dx))) + 0.5) for lo_a, hi_a in zip(lo, hi)]
     grid = np.meshgrid(*axes, indexing="ij")
     return np.stack([g.ravel() for g in grid], axis=-1)
+
+
+def hexagonal_spacing(dx: float) -> tuple[float, float]:
+    """(a, s): the spacing a = Δx (2/√3)^½ of the 2-D hexagonal lattice with Δx² per particle, and
+    its row spacing s = a √3/2."""
+    a = dx * (2.0 / math.sqrt(3.0)) ** 0.5
+    return a, a * math.sqrt(3.0) / 2.0
+
+
+def hexagonal_rows(columns: int, rows, dx: float) -> np.ndarray:
+    """``columns`` points per row of the hexagonal lattice (`hexagonal_spacing`) in the rows of
+    integer index j in ``rows`` (y = (j + ½) s; odd rows shifted by a/2, so that ``columns`` a is
+    a period in x and any even number of rows one in y)."""
+    a, s = hexagonal_spacing(dx)
+    i, j = np.meshgrid(np.arange(columns), np.asarray(rows), indexing="xy")
+    return np.stack([(i + 0.5 * (j % 2) + 0.25) * a, (j + 0.5) * s], axis=-1).reshape(-1, 2)
+
+
+def check_lattice(builder: str, lattice_name: str):
+    if lattice_name not in LATTICES:
+        raise ValueError(f"{builder}: lattice must be one of {LATTICES}, got {lattice_name!r}")
 
 
 def wall_mirror_from_distance(wall_position, signed_distance) -> np.ndarray:
@@ -91,7 +114,7 @@ def require_range(name: str, value, lo=None, hi=None):
 
 def check_kwargs(builder: str, given: dict, allowed):
     """Unknown keyword -> ValueError that suggests the closest allowed name. The keywords of
-    `UNIVERSAL_KWARGS` (allow_unstable_dt) are allowed for every builder."""
+    `UNIVERSAL_KWARGS` (allow_unstable_dt, kernel) are allowed for every builder."""
     names = set(allowed) | set(UNIVERSAL_KWARGS)
     for key in given:
         if key not in names:
@@ -111,7 +134,8 @@ def assemble(*, name: str, kwargs: dict, position, phase, is_wall, domain: Domai
              wall_average: str = "shepard", wall_mirror=None, no_slip: bool = True,
              info: dict | None = None, allow_unstable_dt: bool | None = None) -> Scene:
     """Build a `Scene` from particles and physical data, choosing c, p0, χ and Δt by the
-    documented rules (`sphjax.scales`, `sphjax.integrate.time_step_limits`) unless given.
+    documented rules (`sphjax.scales`, `sphjax.integrate.time_step_limits`) unless given. The
+    kernel (`Model.kernel`) is the builder's ``kernel`` keyword (`UNIVERSAL_KWARGS`).
 
     Validates what every scene is made of (ValueError / TypeError naming the parameter):
     positive dx, h_factor, densities, viscosities, δ, dt, dt_factor, sound speed; χ >= 0; σ >= 0
@@ -129,6 +153,9 @@ def assemble(*, name: str, kwargs: dict, position, phase, is_wall, domain: Domai
     """
     if allow_unstable_dt is None:
         allow_unstable_dt = kwargs.get("allow_unstable_dt", UNIVERSAL_KWARGS["allow_unstable_dt"])
+    kernel = kwargs.get("kernel", UNIVERSAL_KWARGS["kernel"])
+    if kernel not in KERNELS:
+        raise ValueError(f"{name}: kernel must be one of {KERNELS}, got {kernel!r}")
     if not isinstance(allow_unstable_dt, (bool, np.bool_)):
         raise TypeError(f"{name}: allow_unstable_dt must be True or False, got {allow_unstable_dt!r}")
     require_positive(dx=dx, h_factor=h_factor, rho0=rho0, eta=eta, dt=dt, dt_factor=dt_factor,
@@ -186,7 +213,7 @@ def assemble(*, name: str, kwargs: dict, position, phase, is_wall, domain: Domai
     model = Model(dim=dim, n_phases=P, dx=dx, h=h, domain=domain, walls=bool(is_wall.any()),
                   gravity=g_mag > 0, surface_tension=sigma_max > 0, contact_line=contact_line,
                   wall_stress=wall_stress, wall_pressure=wall_pressure, wall_average=wall_average,
-                  no_slip=no_slip, dtype=dtype)
+                  no_slip=no_slip, dtype=dtype, kernel=kernel)
     n = len(phase)
     state = State(position=jnp.asarray(position, ftype), velocity=jnp.zeros((n, dim), ftype),
                   acceleration=jnp.zeros((n, dim), ftype), density=jnp.asarray(rho_of, ftype),

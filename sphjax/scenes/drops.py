@@ -7,11 +7,12 @@ import numpy as np
 
 from ..model import Domain
 from ..model import DTYPES
-from .base import assemble, check_kwargs, lattice, require_positive, require_range, sigma_matrix
+from .base import (assemble, check_kwargs, check_lattice, hexagonal_rows, hexagonal_spacing, lattice,
+                   require_positive, require_range, sigma_matrix)
 
 _COMMON = dict(dx=None, sigma=1.0, rho_drop=1.0, rho_ambient=1.0, eta_drop=0.1, eta_ambient=0.1,
                h_factor=1.0, dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0,
-               sound_speed=None, delta=0.01, allow_unstable_dt=False)
+               sound_speed=None, delta=0.01, allow_unstable_dt=False, lattice="square")
 
 
 def _check_common(name: str, kw: dict):
@@ -24,23 +25,37 @@ def _check_common(name: str, kw: dict):
     require_range("chi_factor", kw["chi_factor"], lo=0.0)
     if kw["dtype"] not in DTYPES:
         raise ValueError(f"{name}: dtype must be one of {DTYPES}, got {kw['dtype']!r}")
+    check_lattice(name, kw["lattice"])
+
+
+def periodic_lattice(box: float, dx: float, lattice_name: str):
+    """Positions and the ``(width, height)`` of a periodic square box of side ``box`` on the
+    square lattice, or on the hexagonal one (`base.hexagonal_rows`) of the nearest whole number of
+    columns and of an even number of rows (so that it is periodic in both axes)."""
+    if lattice_name == "square":
+        return lattice((0.0, 0.0), (box, box), dx), (box, box)
+    a, s = hexagonal_spacing(dx)
+    columns, rows = round(box / a), 2 * round(box / (2 * s))
+    return hexagonal_rows(columns, range(rows), dx), (columns * a, rows * s)
 
 
 def _two_phase_box(name, kwargs, box, inside, dx, length, **kw):
+    """``inside(x, centre)``: the drop's particles, for the box's ``centre``."""
     if box / dx < 8:
         raise ValueError(f"dx={dx} is too coarse for box={box}: need box/dx >= 8")
-    x = lattice((0.0, 0.0), (box, box), dx)
-    phase = np.where(inside(x), 0, 1)
+    x, size = periodic_lattice(box, dx, kw["lattice"])
+    centre = np.asarray(size) / 2
+    phase = np.where(inside(x, centre), 0, 1)
     if not (phase == 0).any():
         raise ValueError(f"{name}: the drop contains no particle at dx={dx}; use a larger drop or smaller dx")
     return assemble(
         name=name, kwargs=kwargs, position=x, phase=phase, is_wall=np.zeros(len(x), bool),
-        domain=Domain((0.0, 0.0), (box, box), (True, True)), dx=dx, h_factor=kw["h_factor"],
+        domain=Domain((0.0, 0.0), size, (True, True)), dx=dx, h_factor=kw["h_factor"],
         rho0=[kw["rho_drop"], kw["rho_ambient"]], eta=[kw["eta_drop"], kw["eta_ambient"]],
         sigma=sigma_matrix(2, False, sigma_12=kw["sigma"]), gravity=(0.0, 0.0), length=length,
         delta=kw["delta"], chi_factor=kw["chi_factor"], chi=kw["chi"], sound_speed=kw["sound_speed"],
         dt=kw["dt"], dt_factor=kw["dt_factor"], dtype=kw["dtype"], allow_unstable_dt=kw["allow_unstable_dt"],
-        info={"centre": (box / 2, box / 2), "n_drop": int((phase == 0).sum())})
+        info={"centre": tuple(float(c) for c in centre), "n_drop": int((phase == 0).sum())})
 
 
 def periodic_drop(**kwargs):
@@ -49,7 +64,9 @@ def periodic_drop(**kwargs):
     radius=0.25, box=1.0, dx=1/40, sigma=1 (σ¹²), rho_drop=1, rho_ambient=1, eta_drop=0.1,
     eta_ambient=0.1, h_factor=1 (h/Δx), dtype="float64", dt=None (from the criteria),
     dt_factor=1, chi=None / chi_factor=4 (background pressure rule), sound_speed=None, delta=0.01,
-    allow_unstable_dt=False (True: accept a dt above the stable time step ``info["dt_stable"]``).
+    allow_unstable_dt=False (True: accept a dt above the stable time step ``info["dt_stable"]``),
+    lattice="square" or "hexagonal" (`periodic_lattice`: the box then the nearest whole number of
+    cells), kernel="quintic" or "wendland_c4" (`Model.kernel`).
     ``info["radius_discrete"]`` is the radius of a circle with the drop's lattice area.
     """
     allowed = dict(_COMMON, radius=0.25, box=1.0, dx=1 / 40)
@@ -60,8 +77,7 @@ def periodic_drop(**kwargs):
     radius, box = kw.pop("radius"), kw.pop("box")
     if radius >= box / 2 - 3 * kw["dx"]:
         raise ValueError(f"radius={radius} must be < box/2 - 3 dx = {box / 2 - 3 * kw['dx']} (the drop must not touch its images)")
-    c = np.array([box / 2, box / 2])
-    scene = _two_phase_box("periodic_drop", kwargs, box, lambda x: np.sum((x - c) ** 2, 1) < radius**2,
+    scene = _two_phase_box("periodic_drop", kwargs, box, lambda x, c: np.sum((x - c) ** 2, 1) < radius**2,
                            length=radius, **kw)
     scene.info["radius"] = radius
     scene.info["radius_discrete"] = math.sqrt(scene.info["n_drop"] * kw["dx"] ** 2 / math.pi)
@@ -82,8 +98,7 @@ def square_drop(**kwargs):
     side, box = kw.pop("side"), kw.pop("box")
     if side >= box - 6 * kw["dx"]:
         raise ValueError(f"side={side} must be < box - 6 dx = {box - 6 * kw['dx']}")
-    c = box / 2
-    scene = _two_phase_box("square_drop", kwargs, box, lambda x: np.all(np.abs(x - c) < side / 2, axis=1),
+    scene = _two_phase_box("square_drop", kwargs, box, lambda x, c: np.all(np.abs(x - c) < side / 2, axis=1),
                            length=side / 2, **kw)
     scene.info["radius"] = side / math.sqrt(math.pi)
     scene.info["radius_discrete"] = math.sqrt(scene.info["n_drop"] * kw["dx"] ** 2 / math.pi)

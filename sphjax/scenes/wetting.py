@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from .. import theory
-from .base import UNIVERSAL_KWARGS, assemble, check_kwargs, require_positive, sigma_matrix
+from .base import UNIVERSAL_KWARGS, assemble, check_kwargs, check_lattice, require_positive, sigma_matrix
 from .channel import Channel, walled_channel
 from .drops import periodic_drop
 
@@ -26,7 +26,7 @@ _DROP_COMMON = dict(sigma_12=1.0, sigma_1w=0.0, sigma_2w=0.0, dx=1 / 30, h_facto
                     rho_drop=1.0, rho_ambient=1.0, eta_drop=0.1, eta_ambient=0.1,
                     contact_line="smooth_image", wall_stress="S", wall_pressure="traction",
                     wall_average="shepard", no_slip=True, dtype="float64", dt=None, dt_factor=1.0,
-                    chi=None, chi_factor=4.0, sound_speed=None, delta=0.01)
+                    chi=None, chi_factor=4.0, sound_speed=None, delta=0.01, lattice="square")
 
 
 def _validate_sigmas(builder: str, sigma_12: float, sigma_1w: float, sigma_2w: float) -> float:
@@ -54,6 +54,7 @@ def _common_checks(builder: str, kw: dict):
     require_positive(dx=kw["dx"], h_factor=kw["h_factor"], rho_drop=kw["rho_drop"],
                      rho_ambient=kw["rho_ambient"], eta_drop=kw["eta_drop"], eta_ambient=kw["eta_ambient"],
                      delta=kw["delta"])
+    check_lattice(builder, kw["lattice"])
     return _validate_sigmas(builder, kw["sigma_12"], kw["sigma_1w"], kw["sigma_2w"])
 
 
@@ -106,6 +107,12 @@ def _rectangle_mask(fluid, dx: float, centre_x: float, width: float, height: flo
     return mask, (col0 + n_cols / 2) * dx
 
 
+def _block_mask(fluid, dx: float, centre_x: float, width: float, height: float):
+    """`_rectangle_mask` for a lattice without columns dx apart (the hexagonal one): the particles
+    with |x − centre_x| < width/2 and y < height. Returns (mask, centre_x)."""
+    return (np.abs(fluid[:, 0] - centre_x) < width / 2) & (fluid[:, 1] < height), centre_x
+
+
 def sessile_drop(**kwargs):
     """The paper's static case: a rectangle of phase 1 on a flat wall relaxing to a circular cap.
 
@@ -146,6 +153,12 @@ def sessile_drop(**kwargs):
                               free drop with no wall — and the angles at 60°, 90°, 120° within 1°
                               of Young at Δx = 1/20, 1/30 and 1/40, experiments/README.md);
       no_slip=True            no-slip (True) or free-slip walls;
+      lattice="square"        or "hexagonal": fluid and walls on one hexagonal lattice, rows
+                              parallel to the wall (`scenes.channel`; the box is then the
+                              nearest whole number of columns and rows, and the start block
+                              the particles with |x − centre| < width/2, y < height);
+      kernel="quintic"        or "wendland_c4" (`Model.kernel`; with the hexagonal lattice the
+                              free drop comes to rest, experiments/README.md);
       dtype="float64", dt=None (from the criteria), dt_factor=1.0, chi=None, chi_factor=4.0,
       sound_speed=None, delta=0.01 (admissible density variation for the sound speed).
 
@@ -179,8 +192,9 @@ def sessile_drop(**kwargs):
     if w < dx or hgt < dx:
         raise ValueError(f"sessile_drop: the {start} start ({w:.4g} × {hgt:.4g}) must be at least dx={dx} in each direction")
 
-    channel = walled_channel(box_width, box_height, dx, kw["h_factor"])
-    in_drop, centre_x = _rectangle_mask(channel.fluid, dx, box_width / 2, w, hgt)
+    channel = walled_channel(box_width, box_height, dx, kw["h_factor"], kw["lattice"])
+    mask = _rectangle_mask if kw["lattice"] == "square" else _block_mask
+    in_drop, centre_x = mask(channel.fluid, dx, channel.width / 2, w, hgt)
     n_drop = int(in_drop.sum())
     area = n_drop * dx**2
     cap = theory.circular_cap(area, young)
@@ -198,7 +212,8 @@ def sessile_drop(**kwargs):
 
 # the sessile drop's keywords that its symmetric reference shares (sigma_12 becomes periodic_drop's sigma)
 _SHARED_WITH_FREE_DROP = ("dx", "rho_drop", "rho_ambient", "eta_drop", "eta_ambient", "h_factor", "dtype", "dt",
-                          "dt_factor", "chi", "chi_factor", "sound_speed", "delta", "allow_unstable_dt")
+                          "dt_factor", "chi", "chi_factor", "sound_speed", "delta", "allow_unstable_dt", "kernel",
+                          "lattice")
 
 
 def symmetric_reference(sessile, box=2.0):
@@ -242,7 +257,8 @@ def spreading_drop(**kwargs):
       sigma_12=1.0, sigma_1w=1.0, sigma_2w=1.0   (θ = 90°, as in the paper);
       dx=1/30, h_factor=1.0, eta_drop=0.1, eta_ambient=0.1, contact_line="smooth_image", wall_stress="S",
       wall_pressure="traction", wall_average="shepard", no_slip=True, dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0,
-      sound_speed=None, delta=0.01 — as in `sessile_drop`. wall_average="mirror" (the sessile
+      sound_speed=None, delta=0.01, lattice="square", kernel="quintic" — as in `sessile_drop`
+      (untested here on the hexagonal lattice: its results are the square one's). wall_average="mirror" (the sessile
       drop's default) gives e/e₀ within 0.2 % of "shepard" up to Eo = 10 and closer to the exact
       drop at Eo = 20 (+0.3 % against +1.5 %; Fig. 7, experiments/README.md); the default stays
       "shepard", the average the committed spreading results were made with.
@@ -277,8 +293,8 @@ def spreading_drop(**kwargs):
                          f"(2 R0 + two cutoffs) and box_height={box_height} (R0 + a cutoff)")
     g = eotvos * kw["sigma_12"] / (delta_rho * radius**2) if eotvos > 0 else 0.0
 
-    channel = walled_channel(box_width, box_height, dx, kw["h_factor"])
-    centre_x = box_width / 2
+    channel = walled_channel(box_width, box_height, dx, kw["h_factor"], kw["lattice"])
+    centre_x = channel.width / 2
     in_drop = (channel.fluid[:, 0] - centre_x) ** 2 + channel.fluid[:, 1] ** 2 < radius**2
     n_drop = int(in_drop.sum())
     area = n_drop * dx**2
