@@ -80,8 +80,9 @@ def test_walls_cover_the_cutoff(h_factor):
 def test_the_hexagonal_sessile_drop_is_one_lattice_of_fluid_and_walls(h_factor):
     """lattice="hexagonal": every particle's six nearest neighbours (fluid and wall, across the
     periodic edge) are a = (2/√3)^½ Δx away, Δx² per particle; the walls cover the cutoff for the
-    first fluid row; the start block holds width·height/Δx² particles to a row's worth; the free
-    reference and the kernel choice follow."""
+    first fluid row; the start block holds width·height/Δx² particles to a row's worth and is
+    mirror-symmetric about its centre, like the square lattice's rectangle (the lattice is
+    symmetric about x = (m/2 + ¼) a only); the free reference and the kernel choice follow."""
     dx = 1 / 20
     s = sessile_drop(dx=dx, h_factor=h_factor, lattice="hexagonal", kernel="wendland_c4")
     a = dx * (2 / math.sqrt(3)) ** 0.5
@@ -101,6 +102,14 @@ def test_the_hexagonal_sessile_drop_is_one_lattice_of_fluid_and_walls(h_factor):
     rows = s.info["wall_rows"]
     assert (rows + 1) * s_row >= s.model.cutoff > rows * s_row
     assert s.info["n_drop"] == pytest.approx(1.0 * 0.5 / dx**2, abs=1.0 / a)
+    # the start is left-right symmetric about its centre, walls and phases included
+    mirrored = np.stack([(2 * s.info["centre_x"] - x[:, 0]) % width, x[:, 1]], axis=-1)
+    gap = np.abs(mirrored[:, None] - x[None])
+    gap[..., 0] = np.minimum(gap[..., 0], width - gap[..., 0])
+    partner = np.argmin(np.linalg.norm(gap, axis=-1), axis=1)
+    np.testing.assert_allclose(x[partner, 1], x[:, 1], atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(gap[np.arange(len(x)), partner], axis=-1), 0.0, atol=1e-9)
+    np.testing.assert_array_equal(np.asarray(s.particles.phase)[partner], np.asarray(s.particles.phase))
     free = sphjax.scenes.symmetric_reference(s)
     assert free.model.kernel == "wendland_c4" and s.model.kernel == "wendland_c4"
     xf = np.asarray(free.state.position)

@@ -41,6 +41,14 @@ def hexagonal_rows(columns: int, rows, dx: float) -> np.ndarray:
     return np.stack([(i + 0.5 * (j % 2) + 0.25) * a, (j + 0.5) * s], axis=-1).reshape(-1, 2)
 
 
+def hexagonal_mirror_line(x: float, dx: float) -> float:
+    """The vertical mirror line of `hexagonal_rows` nearest ``x``: the lattice is symmetric about
+    x = (m/2 + ¼) a for integer m (through the particles of one row parity and between those of
+    the other), and about no other vertical line."""
+    a, _ = hexagonal_spacing(dx)
+    return (0.25 + 0.5 * round(2.0 * x / a - 0.5)) * a
+
+
 def check_lattice(builder: str, lattice_name: str):
     if lattice_name not in LATTICES:
         raise ValueError(f"{builder}: lattice must be one of {LATTICES}, got {lattice_name!r}")

@@ -13,7 +13,8 @@ import math
 import numpy as np
 
 from .. import theory
-from .base import UNIVERSAL_KWARGS, assemble, check_kwargs, check_lattice, require_positive, sigma_matrix
+from .base import (UNIVERSAL_KWARGS, assemble, check_kwargs, check_lattice, hexagonal_mirror_line, require_positive,
+                   sigma_matrix)
 from .channel import Channel, walled_channel
 from .drops import periodic_drop
 
@@ -108,9 +109,11 @@ def _rectangle_mask(fluid, dx: float, centre_x: float, width: float, height: flo
 
 
 def _block_mask(fluid, dx: float, centre_x: float, width: float, height: float):
-    """`_rectangle_mask` for a lattice without columns dx apart (the hexagonal one): the particles
-    with |x − centre_x| < width/2 and y < height. Returns (mask, centre_x)."""
-    return (np.abs(fluid[:, 0] - centre_x) < width / 2) & (fluid[:, 1] < height), centre_x
+    """`_rectangle_mask` on the hexagonal lattice: the particles with |x − c| < width/2 and
+    y < height, for c the lattice's mirror line nearest ``centre_x`` (`hexagonal_mirror_line`), so
+    that the block is as symmetric as the rectangle. Returns (mask, c)."""
+    c = hexagonal_mirror_line(centre_x, dx)
+    return (np.abs(fluid[:, 0] - c) < width / 2) & (fluid[:, 1] < height), c
 
 
 def sessile_drop(**kwargs):
@@ -294,7 +297,7 @@ def spreading_drop(**kwargs):
     g = eotvos * kw["sigma_12"] / (delta_rho * radius**2) if eotvos > 0 else 0.0
 
     channel = walled_channel(box_width, box_height, dx, kw["h_factor"], kw["lattice"])
-    centre_x = channel.width / 2
+    centre_x = channel.width / 2 if kw["lattice"] == "square" else hexagonal_mirror_line(channel.width / 2, dx)
     in_drop = (channel.fluid[:, 0] - centre_x) ** 2 + channel.fluid[:, 1] ** 2 < radius**2
     n_drop = int(in_drop.sum())
     area = n_drop * dx**2
