@@ -62,6 +62,30 @@ def test_neutral_wall_keeps_ninety_degrees(ninety_degree_runs, method):
     assert angle == pytest.approx(90.0, abs=4.0)
 
 
+def test_on_the_hexagonal_lattice_with_wendland_c4_the_image_method_comes_to_rest():
+    """The 90° drop started as its equilibrium semicircle (start="cap") on the hexagonal lattice
+    with the C4 kernel, Δx = 1/10: with the image method (the defaults) its kinetic energy decays
+    exponentially, tenfold per unit time (window means 3.8·10⁻⁸ over t ∈ [2, 3], 2.9·10⁻¹⁰ over
+    [4, 5]; 8·10⁻¹⁷ at t = 10, 1·10⁻²⁶ at t = 20), while the original method's stays at
+    2–7·10⁻⁴. A wrong wall colour, a
+    missing image phase or an unstable lattice would leave it at the original method's level or
+    make it grow. (Single records are no measure here: the decaying acoustic oscillation makes
+    the KE of two records 0.01 apart differ by a factor of a few.)"""
+    scene = dict(dx=1 / 10, start="cap", lattice="hexagonal", kernel="wendland_c4")
+    runs = {"image": sphjax.simulate(sphjax.scenes.sessile_drop(**scene), t_end=5.0, n_records=20).history,
+            "none": sphjax.simulate(sphjax.scenes.sessile_drop(contact_line="none", wall_average="shepard", **scene),
+                                    t_end=5.0, n_records=20).history}
+
+    def mean_ke(run, lo, hi):
+        t, ke = np.asarray(runs[run]["t"]), np.asarray(runs[run]["kinetic_energy"])[:, 0]
+        return ke[(t >= lo) & (t <= hi)].mean()
+
+    assert mean_ke("image", 4, 5) < 1e-9
+    assert mean_ke("image", 4, 5) < 0.03 * mean_ke("image", 2, 3)  # still decaying (0.008)
+    assert mean_ke("none", 4, 5) > 1e-5
+    assert np.asarray(runs["image"]["contact_angle"])[-1] == pytest.approx(90.0, abs=1.0)
+
+
 @pytest.mark.parametrize("sigma_1w, sigma_2w", [(1.0, 0.5), (0.5, 1.0)])
 def test_wetting_and_non_wetting_angles(sigma_1w, sigma_2w):
     """Young: 120° for (σ¹ʷ, σ²ʷ) = (1, 0.5), 60° for (0.5, 1); measured 117.6° and 64.7° at

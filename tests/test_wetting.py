@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import sphjax
+from sphjax import theory
 from sphjax.neighbours import NeighbourSearch, pair_geometry
 from sphjax.physics import density, forces, walls
 from sphjax.physics.contact_line import image_colour, image_phase, smooth_image_colour
@@ -74,6 +75,29 @@ def test_walls_cover_the_cutoff(h_factor):
     assert lo[1] == pytest.approx(-rows * dx - cutoff) and hi[1] == pytest.approx(1.0 + rows * dx + cutoff)
     x = np.asarray(s.state.position)
     assert np.all(x >= np.asarray(lo)) and np.all(x < np.asarray(hi))
+
+
+@pytest.mark.parametrize("lattice", ["square", "hexagonal"])
+@pytest.mark.parametrize("sigmas", [dict(), dict(sigma_1w=0.5), dict(sigma_2w=0.5)])
+def test_the_cap_start_is_the_equilibrium_cap_of_the_rectangle_area(lattice, sigmas):
+    """start="cap": the drop particles are those inside the Young angle's circular cap of area
+    width·height, centred on a mirror line; their number is that area in Δx² to a perimeter's
+    worth of particles, and they reach the cap's height and (in the first row) half-width to a
+    spacing."""
+    dx = 1 / 20
+    s = sessile_drop(dx=dx, start="cap", lattice=lattice, **sigmas)
+    cap = theory.circular_cap(1.0 * 0.5, s.info["young_angle"])
+    x = np.asarray(s.state.position)[np.asarray(s.particles.phase) == 0]
+    c = s.info["centre_x"]
+    assert np.all(np.hypot(x[:, 0] - c, x[:, 1] - cap["centre_height"]) < cap["R"])
+    perimeter = 2 * cap["R"] * math.radians(s.info["young_angle"])
+    assert s.info["n_drop"] * dx**2 == pytest.approx(0.5, abs=perimeter * dx)
+    assert x[:, 1].max() == pytest.approx(cap["height"], abs=dx)
+    base = x[x[:, 1] < dx, 0]
+    # the first row, dx/2 up, is narrower than the base by dx/2 · cot θ, and the lattice rounds by up to dx
+    shrink = 0.5 * dx / math.tan(math.radians(s.info["young_angle"]))
+    assert (base.max() - base.min()) / 2 == pytest.approx(cap["half_width"] - shrink, abs=dx)
+    assert c - x[:, 0].min() == pytest.approx(x[:, 0].max() - c, abs=1e-9)  # symmetric
 
 
 @pytest.mark.parametrize("h_factor", [1.0, 1.3])

@@ -20,7 +20,7 @@ from .drops import periodic_drop
 
 __all__ = ["sessile_drop", "spreading_drop", "symmetric_reference", "START_SHAPES"]
 
-START_SHAPES = ("rectangle", "tall", "flat")
+START_SHAPES = ("rectangle", "tall", "flat", "cap")
 
 # Keywords shared by the two drop builders (values are the sessile-drop defaults).
 _DROP_COMMON = dict(sigma_12=1.0, sigma_1w=0.0, sigma_2w=0.0, dx=1 / 30, h_factor=1.0,
@@ -116,6 +116,16 @@ def _block_mask(fluid, dx: float, centre_x: float, width: float, height: float):
     return (np.abs(fluid[:, 0] - c) < width / 2) & (fluid[:, 1] < height), c
 
 
+def _cap_mask(fluid, dx: float, centre_x: float, cap: dict, lattice_name: str):
+    """The fluid particles inside the circle of the circular cap ``cap`` (`theory.circular_cap`:
+    radius R, centre −R cos θ above the wall), centred on ``centre_x`` (on the square lattice, a
+    mirror line if it is the box's middle) or on the hexagonal lattice's mirror line nearest it.
+    Returns (mask, centre x)."""
+    c = centre_x if lattice_name == "square" else hexagonal_mirror_line(centre_x, dx)
+    inside = (fluid[:, 0] - c) ** 2 + (fluid[:, 1] - cap["centre_height"]) ** 2 < cap["R"] ** 2
+    return inside, c
+
+
 def sessile_drop(**kwargs):
     """The paper's static case: a rectangle of phase 1 on a flat wall relaxing to a circular cap.
 
@@ -125,6 +135,9 @@ def sessile_drop(**kwargs):
                               same area, used to approach the equilibrium angle from both sides
                               (a height that is not a whole number of rows gets a partial,
                               centred top row so that the particle count stays the same);
+                              or "cap": the equilibrium circular cap of the Young angle with the
+                              rectangle's area (`_cap_mask`), a start at rest in its final shape,
+                              so that whatever moves is driven by the method, not by the relaxation;
       box_width=2.0           periodic width of the channel (a whole number of dx);
       box_height=1.0          fluid region 0 <= y < box_height (a whole number of dx), top wall above.
                               The smallest box that holds the rectangle start and the caps of
@@ -183,7 +196,11 @@ def sessile_drop(**kwargs):
     if start not in START_SHAPES:
         raise ValueError(f"sessile_drop: start must be one of {START_SHAPES}, got {start!r}")
     dx, width, height = kw["dx"], kw["width"], kw["height"]
-    w, hgt = {"rectangle": (width, height), "tall": (width / 2, 2 * height), "flat": (2 * width, height / 2)}[start]
+    if start == "cap":
+        cap0 = theory.circular_cap(width * height, young)
+        w, hgt = cap0["max_width"], cap0["height"]
+    else:
+        w, hgt = {"rectangle": (width, height), "tall": (width / 2, 2 * height), "flat": (2 * width, height / 2)}[start]
     box_width, box_height = kw["box_width"], kw["box_height"]
     cutoff = 3.0 * kw["h_factor"] * dx
     if w > box_width - 2 * cutoff:
@@ -196,8 +213,11 @@ def sessile_drop(**kwargs):
         raise ValueError(f"sessile_drop: the {start} start ({w:.4g} × {hgt:.4g}) must be at least dx={dx} in each direction")
 
     channel = walled_channel(box_width, box_height, dx, kw["h_factor"], kw["lattice"])
-    mask = _rectangle_mask if kw["lattice"] == "square" else _block_mask
-    in_drop, centre_x = mask(channel.fluid, dx, channel.width / 2, w, hgt)
+    if start == "cap":
+        in_drop, centre_x = _cap_mask(channel.fluid, dx, channel.width / 2, cap0, kw["lattice"])
+    else:
+        mask = _rectangle_mask if kw["lattice"] == "square" else _block_mask
+        in_drop, centre_x = mask(channel.fluid, dx, channel.width / 2, w, hgt)
     n_drop = int(in_drop.sum())
     area = n_drop * dx**2
     cap = theory.circular_cap(area, young)
