@@ -157,10 +157,16 @@ def run_free_drop(inv_dx: int, t_end: float, **kw) -> dict:
 
 
 def run_case(name: str, t_end: float = T_END) -> dict:
-    import sphjax
     inv_dx, kw = CASES[name]
     if kw.get("scene") == "periodic_drop":
         return run_free_drop(inv_dx, t_end, **{k: v for k, v in kw.items() if k != "scene"})
+    return run_sessile_drop(inv_dx, t_end, **kw)
+
+
+def run_sessile_drop(inv_dx: int, t_end: float, **kw) -> dict:
+    """The sessile drop at Δx = 1/inv_dx with `sessile_drop` keywords ``kw``: its KE, angle, base
+    width and, to locate bursts, the fastest particle, the KE near the wall and the mean velocity."""
+    import sphjax
     scene = sphjax.scenes.sessile_drop(dx=1 / inv_dx, **kw)
     started = time.time()
     result = sphjax.simulate(scene, t_end, n_records=int(20 * t_end), progress=False,
