@@ -58,7 +58,9 @@ def run_case(name: str) -> dict:
 
 def plot(cases: dict):
     """results/hexagonal_lattice.png: the drop KE against t, one panel per resolution, with the
-    mirror-point runs of the square lattice (results/mirror_point.json) for comparison."""
+    mirror-point runs of the square lattice (results/mirror_point.json, dotted) for comparison;
+    solid: hexagonal + C4 (sessile: from the cap), dash-dot: hexagonal + C4 from the rectangle,
+    dashed: one of the two changes only."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -74,14 +76,16 @@ def plot(cases: dict):
         for label, c in reference[inv].items():
             if c:
                 ax.semilogy(c["t"][1:], c["ke"][1:], color=colours[label.split(",")[0]], lw=0.7, ls=":",
-                            label=f"{label}: t≥30 {c['ke_last_quarter']:.1e}")
+                            label=f"{label}{'' if label.startswith('free') else ', rectangle'}: t≥30 {c['ke_last_quarter']:.1e}")
         for name, c in sorted(cases.items()):
             if c["inv_dx"] != inv:
                 continue
             kind = name.split("_")[0]
             kw = c["keywords"]
-            label = f"{kind}, {kw.get('lattice', 'square')}, {kw.get('kernel', 'quintic')}"
-            line = "-" if kw.get("kernel") == "wendland_c4" and kw.get("lattice") == "hexagonal" else "--"
+            start = "" if kind == "free" else ", " + kw.get("start", "rectangle")
+            label = f"{kind}, {kw.get('lattice', 'square')}, {kw.get('kernel', 'quintic')}{start}"
+            hex_c4 = kw.get("kernel") == "wendland_c4" and kw.get("lattice") == "hexagonal"
+            line = ("-" if kw.get("start") == "cap" or kind == "free" else "-.") if hex_c4 else "--"
             ke = np.maximum(np.asarray(c["ke"][1:]), 1e-30)
             ax.semilogy(c["t"][1:], ke, color=colours[kind], lw=1.0, ls=line,
                         label=f"{label}: t≥30 {c['ke_last_quarter']:.1e}")
