@@ -173,8 +173,10 @@ def sessile_drop(**kwargs):
                               parallel to the wall (`scenes.channel`; the box is then the
                               nearest whole number of columns and rows, and the start block
                               the particles with |x − centre| < width/2, y < height);
-      kernel="quintic"        or "wendland_c4" (`Model.kernel`; with the hexagonal lattice the
-                              free drop comes to rest, experiments/README.md);
+      kernel="quintic"        or "wendland_c4" (`Model.kernel`). With the hexagonal lattice the
+                              free drop comes to rest, and so does this drop from start="cap"
+                              with the image method (90°: KE 9.6·10⁻²⁴ over t ≥ 30 at Δx = 1/30;
+                              from the rectangle 2.3·10⁻⁷ at 1/20; experiments/README.md);
       dtype="float64", dt=None (from the criteria), dt_factor=1.0, chi=None, chi_factor=4.0,
       sound_speed=None, delta=0.01 (admissible density variation for the sound speed).
 
@@ -281,7 +283,7 @@ def spreading_drop(**kwargs):
       dx=1/30, h_factor=1.0, eta_drop=0.1, eta_ambient=0.1, contact_line="smooth_image", wall_stress="S",
       wall_pressure="traction", wall_average="shepard", no_slip=True, dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0,
       sound_speed=None, delta=0.01, lattice="square", kernel="quintic" — as in `sessile_drop`
-      (untested here on the hexagonal lattice: its results are the square one's). wall_average="mirror" (the sessile
+      (Fig. 7's results are the square lattice's). wall_average="mirror" (the sessile
       drop's default) gives e/e₀ within 0.2 % of "shepard" up to Eo = 10 and closer to the exact
       drop at Eo = 20 (+0.3 % against +1.5 %; Fig. 7, experiments/README.md); the default stays
       "shepard", the average the committed spreading results were made with.
