@@ -23,14 +23,20 @@ import numpy as np
 from ..model import Domain
 from .base import check_lattice, hexagonal_rows, hexagonal_spacing, lattice, wall_mirror_from_distance
 
-__all__ = ["wall_rows", "cells", "Channel", "walled_channel"]
+__all__ = ["wall_rows", "hexagonal_wall_rows", "cells", "Channel", "walled_channel"]
 
 
-def wall_rows(h_factor: float, row_spacing: float = 1.0) -> int:
-    """Number of wall rows that cover the kernel cutoff 3h: ceil(3 h/s − ½) for rows ``row_spacing``
-    = s/Δx apart, the first s/2 below the surface (a fluid particle s/2 above it then has full
-    support): ceil(3 h_factor) on the square lattice."""
-    return int(math.ceil(3.0 * h_factor / row_spacing - 0.5 - 1e-9))
+def wall_rows(h_factor: float) -> int:
+    """Number of wall rows that cover the kernel cutoff 3h: ceil(3 h/dx) = ceil(3 h_factor)."""
+    return int(math.ceil(3.0 * h_factor - 1e-9))
+
+
+def hexagonal_wall_rows(h_factor: float, dx: float) -> int:
+    """Wall rows of the hexagonal channel, s apart and the first s/2 below the surface: ceil(3h/s − ½),
+    the fewest that give the first fluid row (s/2 above the surface, reaching 3h − s/2 below it)
+    its full support. The wall is then less than 3h thick (by up to s)."""
+    _, s = hexagonal_spacing(dx)
+    return int(math.ceil(3.0 * h_factor * dx / s - 0.5 - 1e-9))
 
 
 def cells(name: str, length: float, dx: float) -> int:
@@ -48,7 +54,7 @@ class Channel(NamedTuple):
     fluid: np.ndarray  # [Nf, 2] fluid lattice
     walls: np.ndarray  # [Nw, 2] wall particles, bottom rows then top rows
     domain: Domain
-    rows: int  # wall rows per wall, ceil(3h/dx)
+    rows: int  # wall rows per wall, ceil(3h/dx) (hexagonal: `hexagonal_wall_rows`)
     lid_y: float  # the top wall's surface, ny·dx (hexagonal: ny·s)
     wall_mirror: np.ndarray  # [Nw, 2] 2 d_w n_w of each wall particle (`Particles.wall_mirror`)
     width: float  # the periodic width, nx·dx (hexagonal: nx·a)
@@ -79,7 +85,7 @@ def walled_channel(box_width: float, box_height: float, dx: float, h_factor: flo
 def _hexagonal_channel(box_width: float, box_height: float, dx: float, h_factor: float) -> Channel:
     a, s = hexagonal_spacing(dx)
     nx, ny = max(1, round(box_width / a)), max(1, round(box_height / s))
-    rows = wall_rows(h_factor, s / dx)
+    rows = hexagonal_wall_rows(h_factor, dx)
     _check_size(box_width, box_height, nx * a, ny, dx, h_factor)
     fluid = hexagonal_rows(nx, range(ny), dx)
     walls = hexagonal_rows(nx, [*range(-rows, 0), *range(ny, ny + rows)], dx)
