@@ -175,6 +175,10 @@ def test_negative_sigma_and_bad_start_are_rejected():
         sessile_drop(start="round")
     with pytest.raises(ValueError, match="box_width"):
         sessile_drop(box_width=3.01)
+    with pytest.raises(TypeError, match="sigma_2w must be a number"):
+        sessile_drop(sigma_2w="0.5")
+    with pytest.raises(TypeError, match="sigma_1w must be a number"):
+        spreading_drop(sigma_1w=[1.0])
 
 
 def test_unknown_keyword_suggests_the_closest_name():

@@ -33,6 +33,12 @@ _DROP_COMMON = dict(sigma_12=1.0, sigma_1w=0.0, sigma_2w=0.0, dx=1 / 30, h_facto
 def _validate_sigmas(builder: str, sigma_12: float, sigma_1w: float, sigma_2w: float) -> float:
     """Check the three surface tensions; return the Young angle in degrees (inside the drop)."""
     for name, value in (("sigma_12", sigma_12), ("sigma_1w", sigma_1w), ("sigma_2w", sigma_2w)):
+        if isinstance(value, (str, bytes, bool, np.bool_)):
+            raise TypeError(f"{builder}: {name} must be a number, got {value!r}")
+        try:
+            value = float(value)
+        except (TypeError, ValueError):
+            raise TypeError(f"{builder}: {name} must be a number, got {value!r}") from None
         if not (math.isfinite(value) and value >= 0):
             raise ValueError(f"{builder}: {name} must be a finite number >= 0, got {value}")
     if not sigma_12 > 0:
