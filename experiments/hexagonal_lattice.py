@@ -13,7 +13,7 @@ angle, the base width, the mean velocity that the start's symmetry makes zero).
 Each case runs in a process of its own, two at a time; results/hexagonal_lattice.json keeps the
 cases of earlier invocations (``--cases`` merges), and ``--plot`` draws results/hexagonal_lattice.png.
 
-    python experiments/hexagonal_lattice.py                                # ~1.5 hours on 2 cores
+    python experiments/hexagonal_lattice.py                                # ~1 hour on 2 cores
     python experiments/hexagonal_lattice.py --cases free_hex_c4 mirror_hex_c4 none_hex_c4
     python experiments/hexagonal_lattice.py --plot
 """
