@@ -48,34 +48,15 @@ LATTICE_DEFAULTS = dict(chi_factor_of_default=1.0, eta=0.1, lattice="square", h_
 LATTICES = {"lattice_dx20": 20, "lattice_dx30": 30}
 
 
-def hexagonal_lattice(length: float, dx: float):
-    """A hexagonal lattice with Δx² per particle (spacing a = Δx (2/√3)^½, rows a√3/2 apart) filling
-    about ``length`` × ``length`` with an even number of rows, so that it is periodic in both axes,
-    and its box."""
-    a = dx * (2 / np.sqrt(3)) ** 0.5
-    s = a * np.sqrt(3) / 2
-    columns, rows = round(length / a), 2 * round(length / (2 * s))
-    i, j = np.meshgrid(np.arange(columns), np.arange(rows), indexing="xy")
-    x = np.stack([(i + 0.5 * (j % 2) + 0.25) * a, (j + 0.5) * s], axis=-1).reshape(-1, 2)
-    return x, (columns * a, rows * s)
-
-
 def uniform_fluid(inv_dx: int, chi: float, eta: float = 0.1, lattice: str = "square", h_factor: float = 1.0):
-    """One fluid at rest on a periodic ``lattice`` ("square": the 1 × 1 box; "hexagonal": ≈ 1 × 1) at
-    background pressure ``chi``, viscosity ``eta`` and h = ``h_factor`` Δx; the hexagonal one with the
-    square one's sound speed and step."""
+    """One fluid at rest on a periodic ``lattice`` ("square": the 1 × 1 box; "hexagonal": ≈ 1 × 1,
+    `scenes.drops.periodic_lattice`) at background pressure ``chi``, viscosity ``eta`` and
+    h = ``h_factor`` Δx: `periodic_drop`'s two phases with equal properties and no surface tension,
+    so both lattices get the same sound speed and step."""
     import sphjax
-    from sphjax.model import Domain
-    from sphjax.scenes.base import assemble, sigma_matrix
     scene = sphjax.scenes.periodic_drop(dx=1 / inv_dx, box=1.0, radius=0.25, chi=chi, eta_drop=eta, eta_ambient=eta,
-                                        h_factor=h_factor)
-    if lattice == "square":
-        return scene.replace(model=scene.model.replace(surface_tension=False))
-    x, box = hexagonal_lattice(1.0, 1 / inv_dx)
-    return assemble(name="uniform_hexagonal", kwargs={}, position=x, phase=np.zeros(len(x), np.int32),
-                    is_wall=np.zeros(len(x), bool), domain=Domain((0.0, 0.0), box, (True, True)), dx=1 / inv_dx,
-                    h_factor=h_factor, rho0=[1.0], eta=[eta], sigma=sigma_matrix(1, False), gravity=(0.0, 0.0),
-                    length=0.25, chi=chi, sound_speed=scene.info["sound_speed"], dt=float(scene.params.dt))
+                                        h_factor=h_factor, lattice=lattice)
+    return scene.replace(model=scene.model.replace(surface_tension=False))
 
 
 def run_lattice(inv_dx: int) -> dict:
