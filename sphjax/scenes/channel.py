@@ -21,7 +21,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..model import Domain
-from .base import check_lattice, hexagonal_rows, hexagonal_spacing, lattice, wall_mirror_from_distance
+from .base import (check_lattice, hexagonal_mirror_line, hexagonal_rows, hexagonal_spacing, lattice,
+                   wall_mirror_from_distance)
 
 __all__ = ["wall_rows", "hexagonal_wall_rows", "cells", "Channel", "walled_channel"]
 
@@ -58,6 +59,7 @@ class Channel(NamedTuple):
     lid_y: float  # the top wall's surface, ny·dx (hexagonal: ny·s)
     wall_mirror: np.ndarray  # [Nw, 2] 2 d_w n_w of each wall particle (`Particles.wall_mirror`)
     width: float  # the periodic width, nx·dx (hexagonal: nx·a)
+    centre_x: float  # the lattice's vertical mirror line nearest width/2 (square: width/2), where drops are centred
 
 
 def walled_channel(box_width: float, box_height: float, dx: float, h_factor: float,
@@ -79,7 +81,8 @@ def walled_channel(box_width: float, box_height: float, dx: float, h_factor: flo
     fluid = lattice((0.0, 0.0), (nx * dx, lid_y), dx)
     bottom = lattice((0.0, -rows * dx), (nx * dx, 0.0), dx)
     top = lattice((0.0, lid_y), (nx * dx, lid_y + rows * dx), dx)
-    return _channel(fluid, np.concatenate([bottom, top]), nx * dx, lid_y, rows, rows * dx, h_factor * dx)
+    return _channel(fluid, np.concatenate([bottom, top]), nx * dx, lid_y, rows, rows * dx, h_factor * dx,
+                    nx * dx / 2)
 
 
 def _hexagonal_channel(box_width: float, box_height: float, dx: float, h_factor: float) -> Channel:
@@ -89,7 +92,7 @@ def _hexagonal_channel(box_width: float, box_height: float, dx: float, h_factor:
     _check_size(box_width, box_height, nx * a, ny, dx, h_factor)
     fluid = hexagonal_rows(nx, range(ny), dx)
     walls = hexagonal_rows(nx, [*range(-rows, 0), *range(ny, ny + rows)], dx)
-    return _channel(fluid, walls, nx * a, ny * s, rows, rows * s, h_factor * dx)
+    return _channel(fluid, walls, nx * a, ny * s, rows, rows * s, h_factor * dx, hexagonal_mirror_line(nx * a / 2, dx))
 
 
 def _check_size(box_width: float, box_height: float, width: float, ny: int, dx: float, h_factor: float):
@@ -101,9 +104,9 @@ def _check_size(box_width: float, box_height: float, width: float, ny: int, dx: 
         raise ValueError(f"box_height={box_height} must hold at least 2 rows of particles at dx={dx}, got {ny}")
 
 
-def _channel(fluid, walls, width: float, lid_y: float, rows: int, depth: float, h: float) -> Channel:
+def _channel(fluid, walls, width: float, lid_y: float, rows: int, depth: float, h: float, centre_x: float) -> Channel:
     """The `Channel` of ``fluid`` and ``walls`` (bottom then top, ``rows`` each, ``depth`` deep)."""
     margin = 3.0 * h
     domain = Domain((0.0, -depth - margin), (width, lid_y + depth + margin), (True, False))
     mirror = wall_mirror_from_distance(walls, lambda x: jnp.maximum(-x[1], x[1] - lid_y))
-    return Channel(fluid, walls, domain, rows, lid_y, mirror, width)
+    return Channel(fluid, walls, domain, rows, lid_y, mirror, width, centre_x)

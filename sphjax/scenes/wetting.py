@@ -13,8 +13,7 @@ import math
 import numpy as np
 
 from .. import theory
-from .base import (UNIVERSAL_KWARGS, assemble, check_kwargs, check_lattice, hexagonal_mirror_line, require_positive,
-                   sigma_matrix)
+from .base import UNIVERSAL_KWARGS, assemble, check_kwargs, check_lattice, require_positive, sigma_matrix
 from .channel import Channel, walled_channel
 from .drops import periodic_drop
 
@@ -115,21 +114,17 @@ def _rectangle_mask(fluid, dx: float, centre_x: float, width: float, height: flo
 
 
 def _block_mask(fluid, dx: float, centre_x: float, width: float, height: float):
-    """`_rectangle_mask` on the hexagonal lattice: the particles with |x − c| < width/2 and
-    y < height, for c the lattice's mirror line nearest ``centre_x`` (`hexagonal_mirror_line`), so
-    that the block is as symmetric as the rectangle. Returns (mask, c)."""
-    c = hexagonal_mirror_line(centre_x, dx)
-    return (np.abs(fluid[:, 0] - c) < width / 2) & (fluid[:, 1] < height), c
+    """`_rectangle_mask` on the hexagonal lattice: the particles with |x − centre_x| < width/2 and
+    y < height, as symmetric as the rectangle when ``centre_x`` is a mirror line of the lattice
+    (`Channel.centre_x`). Returns (mask, centre_x)."""
+    return (np.abs(fluid[:, 0] - centre_x) < width / 2) & (fluid[:, 1] < height), centre_x
 
 
-def _cap_mask(fluid, dx: float, centre_x: float, cap: dict, lattice_name: str):
+def _cap_mask(fluid, centre_x: float, cap: dict):
     """The fluid particles inside the circle of the circular cap ``cap`` (`theory.circular_cap`:
-    radius R, centre −R cos θ above the wall), centred on ``centre_x`` (on the square lattice, a
-    mirror line if it is the box's middle) or on the hexagonal lattice's mirror line nearest it.
-    Returns (mask, centre x)."""
-    c = centre_x if lattice_name == "square" else hexagonal_mirror_line(centre_x, dx)
-    inside = (fluid[:, 0] - c) ** 2 + (fluid[:, 1] - cap["centre_height"]) ** 2 < cap["R"] ** 2
-    return inside, c
+    radius R, centre −R cos θ above the wall) centred on ``centre_x`` (`Channel.centre_x`, a mirror
+    line of the lattice)."""
+    return (fluid[:, 0] - centre_x) ** 2 + (fluid[:, 1] - cap["centre_height"]) ** 2 < cap["R"] ** 2
 
 
 def sessile_drop(**kwargs):
@@ -223,10 +218,10 @@ def sessile_drop(**kwargs):
 
     channel = walled_channel(box_width, box_height, dx, kw["h_factor"], kw["lattice"])
     if start == "cap":
-        in_drop, centre_x = _cap_mask(channel.fluid, dx, channel.width / 2, cap0, kw["lattice"])
+        in_drop, centre_x = _cap_mask(channel.fluid, channel.centre_x, cap0), channel.centre_x
     else:
         mask = _rectangle_mask if kw["lattice"] == "square" else _block_mask
-        in_drop, centre_x = mask(channel.fluid, dx, channel.width / 2, w, hgt)
+        in_drop, centre_x = mask(channel.fluid, dx, channel.centre_x, w, hgt)
     n_drop = int(in_drop.sum())
     area = n_drop * dx**2
     cap = theory.circular_cap(area, young)
@@ -326,7 +321,7 @@ def spreading_drop(**kwargs):
     g = eotvos * kw["sigma_12"] / (delta_rho * radius**2) if eotvos > 0 else 0.0
 
     channel = walled_channel(box_width, box_height, dx, kw["h_factor"], kw["lattice"])
-    centre_x = channel.width / 2 if kw["lattice"] == "square" else hexagonal_mirror_line(channel.width / 2, dx)
+    centre_x = channel.centre_x
     in_drop = (channel.fluid[:, 0] - centre_x) ** 2 + channel.fluid[:, 1] ** 2 < radius**2
     n_drop = int(in_drop.sum())
     area = n_drop * dx**2
