@@ -35,7 +35,7 @@ T_END = 40.0
 HEX = {"lattice": "hexagonal"}
 C4 = {"kernel": "wendland_c4"}
 ORIGINAL = {"contact_line": "none", "wall_average": "shepard"}
-# name: (1/dx, "free" or "sessile", scene keywords); the sessile drops have the mirror point (the
+# name: (1/dx, "free", "free_mirror" or "sessile", scene keywords); the sessile drops have the mirror point (the
 # sessile_drop default) unless "none" (the original method)
 CAP = {"start": "cap"}  # the 90° drop started as its equilibrium semicircle instead of the rectangle
 CASES = {}
@@ -47,13 +47,18 @@ for inv_dx, suffix in ((20, ""), (30, "_dx30")):
                   f"none_hex_c4_cap{suffix}": (inv_dx, "sessile", dict(ORIGINAL, **HEX, **C4, **CAP)),
                   f"mirror_cap{suffix}": (inv_dx, "sessile", CAP),
                   f"none_cap{suffix}": (inv_dx, "sessile", dict(ORIGINAL, **CAP))})
+    # the paper's reference: the rectangle with its mirror image, relaxing as the sessile drop does
+    CASES.update({f"free_mirror_hex_c4{suffix}": (inv_dx, "free_mirror", dict(HEX, **C4)),
+                  f"free_mirror{suffix}": (inv_dx, "free_mirror", {})})
 CASES.update({"free_hex": (20, "free", HEX), "free_c4": (20, "free", C4), "mirror_hex": (20, "sessile", HEX)})
 
 
 def run_case(name: str) -> dict:
     inv_dx, kind, kw = CASES[name]
-    run = run_free_drop if kind == "free" else run_sessile_drop
-    return dict(run(inv_dx, T_END, **kw), scene_kind=kind, keywords=kw)
+    if kind == "sessile":
+        return dict(run_sessile_drop(inv_dx, T_END, **kw), scene_kind=kind, keywords=kw)
+    reference = "mirror" if kind == "free_mirror" else "circle"
+    return dict(run_free_drop(inv_dx, T_END, reference=reference, **kw), scene_kind=kind, keywords=kw)
 
 
 def plot(cases: dict):
@@ -82,10 +87,15 @@ def plot(cases: dict):
                 continue
             kind = name.split("_")[0]
             kw = c["keywords"]
-            start = "" if kind == "free" else ", " + kw.get("start", "rectangle")
+            mirrored = c.get("reference") == "mirror"
+            if kind == "free":
+                start = ", mirrored rectangle" if mirrored else ""
+            else:
+                start = ", " + kw.get("start", "rectangle")
             label = f"{kind}, {kw.get('lattice', 'square')}, {kw.get('kernel', 'quintic')}{start}"
             hex_c4 = kw.get("kernel") == "wendland_c4" and kw.get("lattice") == "hexagonal"
-            line = ("-" if kw.get("start") == "cap" or kind == "free" else "-.") if hex_c4 else "--"
+            at_rest_start = kw.get("start") == "cap" or (kind == "free" and not mirrored)
+            line = ("-" if at_rest_start else "-.") if hex_c4 else (":" if not kw else "--")
             ke = np.maximum(np.asarray(c["ke"][1:]), 1e-30)
             ax.semilogy(c["t"][1:], ke, color=colours[kind], lw=1.0, ls=line,
                         label=f"{label}: t≥30 {c['ke_last_quarter']:.1e}")

@@ -133,10 +133,11 @@ def ke_windows(t, ke, t_end: float) -> dict:
     return windows if t_end <= T_END else {**windows, "ke_t12_16": float(ke[(t >= 12) & (t <= 16)].mean())}
 
 
-def run_free_drop(inv_dx: int, t_end: float, **kw) -> dict:
-    """The free-drop reference at Δx = 1/inv_dx: drop KE (halved) and the fastest particle."""
+def run_free_drop(inv_dx: int, t_end: float, reference: str = "circle", **kw) -> dict:
+    """The free-drop reference at Δx = 1/inv_dx: drop KE (halved) and the fastest particle;
+    ``reference`` is `symmetric_reference`'s start ("circle" or "mirror", the mirrored rectangle)."""
     import sphjax
-    scene = sphjax.scenes.symmetric_reference(sphjax.scenes.sessile_drop(dx=1 / inv_dx, **kw))
+    scene = sphjax.scenes.symmetric_reference(sphjax.scenes.sessile_drop(dx=1 / inv_dx, **kw), start=reference)
     started = time.time()
     result = sphjax.simulate(scene, t_end, n_records=int(20 * t_end), progress=False,
                              observables={"fastest": fastest_particle, "drop_velocity": drop_velocity,
@@ -146,7 +147,7 @@ def run_free_drop(inv_dx: int, t_end: float, **kw) -> dict:
     speed = np.linalg.norm(h["drop_velocity"], axis=-1)
     rates = {"drop_velocity": growth_rate(t, speed), "mode_2": growth_rate(t, h["interface_modes"][:, 0]),
              "mode_3": growth_rate(t, h["interface_modes"][:, 1])}
-    return {"inv_dx": inv_dx, "scene": "periodic_drop", "growth_rates": rates,
+    return {"inv_dx": inv_dx, "scene": scene.info["name"], "reference": reference, "growth_rates": rates,
             "scene_keywords": {"radius": scene.info["radius"], "box": 2.0, **kw},
             "t_end": t_end, "wall_s": time.time() - started, "base_steps": [], **ke_windows(t, ke, t_end),
             "angle_last_quarter": None,

@@ -166,6 +166,30 @@ def test_symmetric_reference_is_a_free_drop_of_twice_the_area_with_the_same_coef
         sphjax.scenes.symmetric_reference(sessile_drop(dx=1 / 20, sigma_1w=0.5))
 
 
+@pytest.mark.parametrize("lattice", ["square", "hexagonal"])
+def test_mirrored_reference_is_the_rectangle_and_its_mirror_image(lattice):
+    """start="mirror": the paper's reference, the sessile rectangle and its image in the wall."""
+    sessile = sessile_drop(dx=1 / 20, lattice=lattice, chi_factor=8.0)
+    free = sphjax.scenes.symmetric_reference(sessile, start="mirror")
+    for name in ("chi", "p0", "dt", "eta", "rho0"):
+        np.testing.assert_allclose(getattr(free.params, name), getattr(sessile.params, name), rtol=1e-12, err_msg=name)
+    drop = np.asarray(free.state.position)[np.asarray(free.particles.phase) == 0]
+    width, height = sessile.info["start_size"]
+    extent = drop.max(axis=0) - drop.min(axis=0)  # the patch is w × 2h, up to a spacing
+    np.testing.assert_allclose(extent, [width, 2 * height], atol=1.2 * sessile.info["kwargs"]["dx"])
+    # twice the rectangle's particles (exactly on the square lattice; ±1 per row pair on the
+    # hexagonal one, whose rows alternate in length across the mirror line)
+    assert abs(free.info["n_drop"] - 2 * sessile.info["n_drop"]) <= (0 if lattice == "square" else 10)
+    centre = np.asarray(free.info["centre"])
+    mirrored = 2 * centre[0] - drop[:, 0]  # mirror-symmetric in x about its centre
+    assert np.max(np.min(np.abs(mirrored[:, None] - drop[None, :, 0]) + np.abs(drop[:, None, 1] - drop[None, :, 1]),
+                         axis=1)) < 1e-9
+    assert sphjax.scenes.symmetric_reference(sessile_drop(dx=1 / 20, start="cap"), start="mirror").info["name"] \
+        == "periodic_drop"  # the mirrored cap is the circle
+    with pytest.raises(ValueError, match="start must be 'circle' or 'mirror'"):
+        sphjax.scenes.symmetric_reference(sessile, start="square")
+
+
 def test_negative_sigma_and_bad_start_are_rejected():
     with pytest.raises(ValueError, match="sigma_2w"):
         sessile_drop(sigma_2w=-0.1)

@@ -7,8 +7,8 @@ import numpy as np
 
 from ..model import Domain
 from ..model import DTYPES
-from .base import (assemble, check_kwargs, check_lattice, hexagonal_rows, hexagonal_spacing, lattice,
-                   require_positive, require_range, sigma_matrix)
+from .base import (assemble, check_kwargs, check_lattice, hexagonal_mirror_line, hexagonal_rows, hexagonal_spacing,
+                   lattice, require_positive, require_range, sigma_matrix)
 
 _COMMON = dict(dx=None, sigma=1.0, rho_drop=1.0, rho_ambient=1.0, eta_drop=0.1, eta_ambient=0.1,
                h_factor=1.0, dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0,
@@ -39,12 +39,16 @@ def periodic_lattice(box: float, dx: float, lattice_name: str):
     return hexagonal_rows(columns, range(rows), dx), (columns * a, rows * s)
 
 
-def _two_phase_box(name, kwargs, box, inside, dx, length, **kw):
-    """``inside(x, centre)``: the drop's particles, for the box's ``centre``."""
+def _two_phase_box(name, kwargs, box, inside, dx, length, mirror_centre=True, **kw):
+    """``inside(x, centre)``: the drop's particles, for the box's ``centre`` (its middle; with
+    ``mirror_centre`` on the hexagonal lattice, x on the lattice's mirror line nearest the middle,
+    `base.hexagonal_mirror_line`, so that a shape symmetric in x is cut symmetrically)."""
     if box / dx < 8:
         raise ValueError(f"dx={dx} is too coarse for box={box}: need box/dx >= 8")
     x, size = periodic_lattice(box, dx, kw["lattice"])
     centre = np.asarray(size) / 2
+    if mirror_centre and kw["lattice"] == "hexagonal":
+        centre[0] = hexagonal_mirror_line(centre[0], dx)
     phase = np.where(inside(x, centre), 0, 1)
     if not (phase == 0).any():
         raise ValueError(f"{name}: the drop contains no particle at dx={dx}; use a larger drop or smaller dx")
@@ -87,19 +91,33 @@ def periodic_drop(**kwargs):
 def square_drop(**kwargs):
     """A square patch of phase 1 (side ``side``) in phase 2 relaxing to a circle; periodic box.
 
-    The classic spurious-current test. side=0.5, box=1.0, dx=1/40, and the keywords of
-    `periodic_drop`. The final circle has radius side/√π.
+    The classic spurious-current test. side=0.5, height=None (the patch's height; None: ``side``,
+    a square — a rectangle is the mirrored sessile drop of `symmetric_reference`), box=1.0,
+    dx=1/40, and the keywords of `periodic_drop`. The patch is the particles with
+    |x − cₓ| < side/2 and |y − c_y| < height/2, centred on the box's middle (on the hexagonal
+    lattice on the mirror line nearest it in x). The final circle has radius √(side·height/π).
+    The length scale of the sound speed, χ and dt is half the shorter side.
     """
-    allowed = dict(_COMMON, side=0.5, box=1.0, dx=1 / 40)
+    return patch_drop(kwargs)
+
+
+def patch_drop(kwargs: dict, length: float | None = None):
+    """`square_drop` of the keywords ``kwargs``, with ``length`` (None: half the shorter side) the
+    length scale of its sound speed, χ and dt (`symmetric_reference` gives the sessile drop's)."""
+    allowed = dict(_COMMON, side=0.5, height=None, box=1.0, dx=1 / 40)
     check_kwargs("square_drop", kwargs, allowed)
     kw = dict(allowed, **kwargs)
     _check_common("square_drop", kw)
-    require_positive(side=kw["side"])
-    side, box = kw.pop("side"), kw.pop("box")
-    if side >= box - 6 * kw["dx"]:
-        raise ValueError(f"side={side} must be < box - 6 dx = {box - 6 * kw['dx']}")
-    scene = _two_phase_box("square_drop", kwargs, box, lambda x, c: np.all(np.abs(x - c) < side / 2, axis=1),
-                           length=side / 2, **kw)
-    scene.info["radius"] = side / math.sqrt(math.pi)
+    if kw["height"] is None:
+        kw["height"] = kw["side"]
+    require_positive(side=kw["side"], height=kw["height"])
+    side, height, box = kw.pop("side"), kw.pop("height"), kw.pop("box")
+    for name, value in (("side", side), ("height", height)):
+        if value >= box - 6 * kw["dx"]:
+            raise ValueError(f"{name}={value} must be < box - 6 dx = {box - 6 * kw['dx']}")
+    half = np.array([side, height]) / 2
+    scene = _two_phase_box("square_drop", kwargs, box, lambda x, c: np.all(np.abs(x - c) < half, axis=1),
+                           length=min(side, height) / 2 if length is None else length, mirror_centre=True, **kw)
+    scene.info["radius"] = math.sqrt(side * height / math.pi)
     scene.info["radius_discrete"] = math.sqrt(scene.info["n_drop"] * kw["dx"] ** 2 / math.pi)
     return scene

@@ -15,7 +15,7 @@ import numpy as np
 from .. import theory
 from .base import UNIVERSAL_KWARGS, assemble, check_kwargs, check_lattice, require_positive, sigma_matrix
 from .channel import Channel, walled_channel
-from .drops import periodic_drop
+from .drops import patch_drop, periodic_drop
 
 __all__ = ["sessile_drop", "spreading_drop", "symmetric_reference", "START_SHAPES"]
 
@@ -186,7 +186,8 @@ def sessile_drop(**kwargs):
     fluid particles beyond either surface), "area" (n_drop dx²), "n_drop", "young_angle" (degrees),
     "theory" (`theory.circular_cap(area, young_angle)`), "centre_x" (initial drop centre,
     box_width/2 up to dx/2 when the column counts' parities differ), "t_end" (7.0: at the
-    default Δx = 1/30 the 90° drop's angle has then settled to 90.08°, steady to 0.1°), "wall_rows", "start", and "observables"
+    default Δx = 1/30 the 90° drop's angle has then settled to 90.08°, steady to 0.1°), "wall_rows", "start",
+    "start_size" (the start's width and height), and "observables"
     (contact_angle, drop_height, base_width from `sphjax.drop_shape`, recorded by `simulate`).
     The length scale for the sound speed and χ is the cap radius.
     """
@@ -232,7 +233,7 @@ def sessile_drop(**kwargs):
     info = {"wall_y": 0.0, "lid_y": channel.lid_y, "area": area, "n_drop": n_drop,
             "young_angle": young, "theory": cap,
             "centre_x": centre_x, "t_end": 7.0, "wall_rows": channel.rows, "start": start,
-            "observables": _shape_observables()}
+            "start_size": (w, hgt), "observables": _shape_observables()}
     return _assemble_drop("sessile_drop", kwargs, kw, channel, in_drop, gravity=(0.0, 0.0),
                           length=cap["R"], height=0.0, info=info)
 
@@ -243,26 +244,38 @@ _SHARED_WITH_FREE_DROP = ("dx", "rho_drop", "rho_ambient", "eta_drop", "eta_ambi
                           "lattice")
 
 
-def symmetric_reference(sessile, box=2.0):
+def symmetric_reference(sessile, box=2.0, start="circle"):
     """The free drop whose half is a 90° sessile drop with a symmetry plane for its wall (Fig. 5).
 
-    A circle of twice the sessile drop's area, A_free = 2 A (radius √(2A/π), the 90° cap's radius),
-    in a periodic ``box`` × ``box`` square (`periodic_drop`), with the sessile scene's σ¹²,
-    densities, viscosities, h/Δx, Δx, time-step and background-pressure keywords (given or
-    default), so that both have the same sound speed, χ and dt. Compare half its kinetic energy
-    with the sessile drop's. Only defined at 90° (σ¹ʷ = σ²ʷ): at any other angle a symmetry plane
-    is not the wall.
+    start="circle": a circle of twice the sessile drop's area, A_free = 2 A (radius √(2A/π), the
+    90° cap's radius), the drop at its equilibrium from t = 0 (`periodic_drop`).
+    start="mirror": the sessile drop's own start with its mirror image in the wall, the paper's
+    reference ("one symmetry at the drop center"): the rectangle w × h becomes a w × 2h patch
+    (`square_drop(side=w, height=2h)`; a "cap" start, mirrored, is the circle). It goes through
+    the same relaxation as the sessile drop.
+    Either sits in a periodic ``box`` × ``box`` square with the sessile scene's σ¹², densities,
+    viscosities, h/Δx, Δx, lattice, kernel, time-step and background-pressure keywords (given or
+    default), and the cap's radius as length scale, so that both have the same sound speed, χ and dt.
+    Compare half its kinetic energy with the sessile drop's. Only defined at 90° (σ¹ʷ = σ²ʷ): at
+    any other angle a symmetry plane is not the wall.
     """
     if sessile.info.get("name") != "sessile_drop":
         raise ValueError(f"symmetric_reference: sessile must be a sessile_drop scene, got {sessile.info.get('name')!r}")
+    if start not in ("circle", "mirror"):
+        raise ValueError(f"symmetric_reference: start must be 'circle' or 'mirror', got {start!r}")
     young = sessile.info["young_angle"]
     if abs(young - 90.0) > 1e-9:
         raise ValueError(f"symmetric_reference: defined only for a 90° sessile drop (sigma_1w == sigma_2w); "
                          f"this one's Young angle is {young:.4g}°")
     given = {**_DROP_COMMON, **UNIVERSAL_KWARGS, **sessile.info["kwargs"]}
     shared = {k: given[k] for k in _SHARED_WITH_FREE_DROP}
-    scene = periodic_drop(radius=math.sqrt(2.0 * sessile.info["area"] / math.pi), box=box, sigma=given["sigma_12"],
-                          **shared)
+    radius = math.sqrt(2.0 * sessile.info["area"] / math.pi)
+    if start == "circle" or sessile.info["start"] == "cap":
+        scene = periodic_drop(radius=radius, box=box, sigma=given["sigma_12"], **shared)
+    else:
+        width, height = sessile.info["start_size"]
+        scene = patch_drop(dict(side=width, height=2.0 * height, box=box, sigma=given["sigma_12"], **shared),
+                           length=radius)
     scene.info["reference_of"] = "sessile_drop"
     return scene
 
