@@ -11,6 +11,9 @@ quarter of the run. Writes experiments/results/static_angles.json (appending/ove
     python experiments/static_angles.py --dx 20 --variants S --angles 120 60 --t-end 30 --wall-average mirror --chi-factor 8
     python experiments/static_angles.py --plot      # results/static_angles_long.png from the JSON
     python experiments/static_angles.py --plot-dx   # results/static_angles_dx.png: the angles against Δx
+    python experiments/static_angles.py --dx 20 30 --variants S --angles 120 60 --starts cap rectangle other \
+        --t-end 30 --wall-average mirror --lattice hexagonal --kernel wendland_c4
+    python experiments/static_angles.py --plot-hexagonal   # results/static_angles_hexagonal.png
 """
 from __future__ import annotations
 
@@ -35,16 +38,23 @@ def _key(case: dict) -> tuple:
     return (case["angle_young"], case["variant"], case["start"], round(1 / case["dx"]), case["contact_line"],
             case.get("no_slip", True), case.get("chi_factor", 2.0), case.get("wall_pressure", "adami"),
             round(case["t_end"]), case.get("h_factor", 1.0),  # t = 10 and t = 30 runs are both kept
-            case.get("wall_average", "shepard"))
+            case.get("wall_average", "shepard"), case.get("lattice", "square"), case.get("kernel", "quintic"))
+
+
+def _default_lattice(case: dict) -> bool:
+    """Whether the case is on the square lattice with the quintic spline (the scenes' defaults)."""
+    return case.get("lattice", "square") == "square" and case.get("kernel", "quintic") == "quintic"
 
 
 def run_case(angle: int, variant: str, start: str, dx: float, t_end: float, contact_line: str = "smooth_image",
              no_slip: bool = True, wall_pressure: str = "traction", h_factor: float = 1.0,
-             wall_average: str = "shepard", chi_factor: float = CHI_FACTOR) -> dict:
+             wall_average: str = "shepard", chi_factor: float = CHI_FACTOR, lattice: str = "square",
+             kernel: str = "quintic") -> dict:
     s1w, s2w = WALL_TENSIONS[angle]
     scene = sphjax.scenes.sessile_drop(sigma_1w=s1w, sigma_2w=s2w, dx=dx, start=start, chi_factor=chi_factor,
                                        wall_stress=variant, contact_line=contact_line, no_slip=no_slip,
                                        wall_pressure=wall_pressure, h_factor=h_factor, wall_average=wall_average,
+                                       lattice=lattice, kernel=kernel,
                                        box_width=3.0, box_height=1.5)  # room for the tall and flat starts
     started = time.time()
     try:
@@ -59,7 +69,7 @@ def run_case(angle: int, variant: str, start: str, dx: float, t_end: float, cont
     return {
         "angle_young": angle, "variant": variant, "contact_line": contact_line, "start": start,
         "no_slip": no_slip, "chi_factor": chi_factor, "wall_pressure": wall_pressure, "h_factor": h_factor,
-        "wall_average": wall_average,
+        "wall_average": wall_average, "lattice": lattice, "kernel": kernel,
         "dx": dx, "t_end": float(h["t"][-1]), "failed": failed,
         "angle": float(np.mean(h["contact_angle"][late])), "angle_std": float(np.std(h["contact_angle"][late])),
         "angle_final": float(h["contact_angle"][-1]), "height": float(np.mean(h["drop_height"][late])),
@@ -80,7 +90,7 @@ def plot_long_runs(data: dict, t_min: float = 25.0):
     import matplotlib.ticker
 
     cases = [c for c in data["cases"] if c["t_end"] >= t_min and c["contact_line"] == "smooth_image"
-             and c.get("wall_pressure") == "traction"]
+             and c.get("wall_pressure") == "traction" and _default_lattice(c)]
     angles = sorted({c["angle_young"] for c in cases})
     fig, axes = plt.subplots(1, len(angles) + 1, figsize=(4.2 * (len(angles) + 1), 3.6))
     colours = {"S": "tab:blue", "C": "tab:red", "B": "tab:orange", "S mirror": "tab:green"}
@@ -128,7 +138,8 @@ def plot_resolution(data: dict, t_min: float = 25.0):
     groups = {}
     for c in data["cases"]:
         if (c["t_end"] >= t_min and c["variant"] == "S" and c["contact_line"] == "smooth_image"
-                and c.get("wall_pressure") == "traction" and c.get("h_factor", 1.0) == 1.0 and c["failed"] is None):
+                and c.get("wall_pressure") == "traction" and c.get("h_factor", 1.0) == 1.0 and c["failed"] is None
+                and _default_lattice(c)):
             key = (c["angle_young"], c.get("wall_average", "shepard"), c["chi_factor"], round(1 / c["dx"]))
             groups.setdefault(key, {})[c["start"]] = c
     angles = sorted({k[0] for k in groups})
@@ -182,6 +193,38 @@ def plot_resolution(data: dict, t_min: float = 25.0):
     fig.savefig(OUT.with_name("static_angles_dx.png"), dpi=120)
 
 
+def plot_hexagonal(data: dict, t_min: float = 25.0):
+    """results/static_angles_hexagonal.png and a Markdown table on stdout: the runs on the
+    hexagonal lattice with the Wendland C4 kernel, the angle against time of each start (one
+    panel per Young angle and Δx), and per start the last-quarter angle and drop KE."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cases = [c for c in data["cases"] if c["t_end"] >= t_min and c.get("lattice") == "hexagonal"
+             and c.get("kernel") == "wendland_c4"]
+    panels = sorted({(c["angle_young"], round(1 / c["dx"])) for c in cases})
+    fig, axes = plt.subplots(1, len(panels), figsize=(3.6 * len(panels), 3.4), squeeze=False)
+    colours = {"cap": "k", "rectangle": "tab:blue", "flat": "tab:red", "tall": "tab:red"}
+    print("| Young | 1/Δx | start | angle (last quarter) | − Young | std | drop KE (last quarter) | wall time |")
+    print("|---|---|---|---|---|---|---|---|")
+    for ax, (young, inv) in zip(axes[0], panels):
+        for c in sorted((c for c in cases if (c["angle_young"], round(1 / c["dx"])) == (young, inv)),
+                        key=lambda c: c["start"]):
+            ax.plot(c["history"]["t"][1:], c["history"]["angle"][1:], color=colours.get(c["start"], "tab:green"),
+                    lw=1.2, label=f"{c['start']}: {c['angle']:.2f}°")
+            print(f"| {young}° | {inv} | {c['start']} | {c['angle']:.2f}° | {c['angle'] - young:+.2f}° | "
+                  f"{c['angle_std']:.2f}° | {c['ke_drop_late']:.1e} | {c['wall_time_s']:.0f} s |")
+        ax.axhline(young, color="k", lw=0.8, ls=":")
+        ax.axhspan(young - 2, young + 2, color="0.92", zorder=0)  # the 2° goal
+        ax.set(xlabel="t", title=f"Young {young}°, Δx = 1/{inv}", ylim=(young - 10, young + 10))
+        ax.legend(fontsize=7)
+    axes[0][0].set_ylabel("contact angle (deg)")
+    fig.suptitle("hexagonal lattice, Wendland C4, wall stress S, mirror point, 3 × 1.5 box", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(OUT.with_name("static_angles_hexagonal.png"), dpi=120)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--dx", type=int, nargs="+", default=[20], help="1/dx values")
@@ -199,7 +242,11 @@ def main():
                     help="where the walls' fields are averaged from (Model.wall_average)")
     ap.add_argument("--chi-factor", type=float, default=CHI_FACTOR,
                     help=f"background pressure χ as a multiple of the flat interface's dip (default {CHI_FACTOR:g})")
+    ap.add_argument("--lattice", default="square", choices=["square", "hexagonal"])
+    ap.add_argument("--kernel", default="quintic", choices=["quintic", "wendland_c4"])
     ap.add_argument("--plot", action="store_true", help="only draw results/static_angles_long.png from the JSON")
+    ap.add_argument("--plot-hexagonal", action="store_true", help="only draw results/static_angles_hexagonal.png "
+                    "from the JSON and print its table")
     ap.add_argument("--plot-dx", action="store_true", help="only draw results/static_angles_dx.png from the JSON and "
                     "print its table")
     args = ap.parse_args()
@@ -208,6 +255,8 @@ def main():
         return plot_long_runs(data)
     if args.plot_dx:
         return plot_resolution(data)
+    if args.plot_hexagonal:
+        return plot_hexagonal(data)
     data["machine"] = f"{platform.processor() or platform.machine()}, {platform.system()}"
     for inv, contact_line, rule in ((i, c, r) for i in args.dx for c in args.contact_lines for r in args.wall_pressures):
         for variant in args.variants:
@@ -215,11 +264,11 @@ def main():
                 for start in args.starts:
                     start = OTHER_START[angle] if start == "other" else start
                     case = run_case(angle, variant, start, 1.0 / inv, args.t_end, contact_line, not args.free_slip, rule,
-                                    args.h_factor, args.wall_average, args.chi_factor)
+                                    args.h_factor, args.wall_average, args.chi_factor, args.lattice, args.kernel)
                     data = json.loads(OUT.read_text()) if OUT.exists() else data  # other runs may have written
                     data["cases"] = [c for c in data["cases"] if _key(c) != _key(case)] + [case]
                     OUT.write_text(json.dumps(data, indent=1))
-                    print(f"1/dx={inv} h/dx={args.h_factor:g} χ_factor={args.chi_factor:g} {args.wall_average} {contact_line}/{variant}/{rule} {'free' if args.free_slip else 'no'}-slip "
+                    print(f"1/dx={inv} {args.lattice} {args.kernel} h/dx={args.h_factor:g} χ_factor={args.chi_factor:g} {args.wall_average} {contact_line}/{variant}/{rule} {'free' if args.free_slip else 'no'}-slip "
                           f"θ_Y={angle} start={start}: "
                           f"θ = {case['angle']:.2f} ± {case['angle_std']:.2f}  KE={case['ke_drop_late']:.2e}  "
                           f"({case['wall_time_s']:.0f} s){'  FAILED' if case['failed'] else ''}", flush=True)
