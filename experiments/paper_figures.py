@@ -59,17 +59,19 @@ METHODS = (("none", "original method (Fig. 3)"), ("image", "image phase (Fig. 4)
 
 def fig345(args):
     """Fig. 3/4 snapshots (original method, the paper's image phase, the smooth image colour) and
-    Fig. 5 drop kinetic energy, with the free drop of the same area as the symmetric reference (a
-    full circle of twice the area in a periodic box: its half is the paper's drop with a symmetry
-    plane)."""
+    Fig. 5 drop kinetic energy, with the free drop of the same area as the symmetric reference
+    (`symmetric_reference`, start ``--reference``: "circle", a full circle of twice the area in a
+    periodic box, at its equilibrium from t = 0, the committed figure; or "mirror", the paper's,
+    the rectangle with its mirror image, which relaxes as the sessile drop does)."""
     dx = 1.0 / args.dx
-    out, runs = {"dx": dx, "variant": args.variant, "wall_average": args.wall_average, **_machine()}, {}
+    out, runs = {"dx": dx, "variant": args.variant, "wall_average": args.wall_average, "reference": args.reference,
+                 **_machine()}, {}
     for method, _ in METHODS:
         scene = sphjax.scenes.sessile_drop(dx=dx, contact_line=method, wall_stress=args.variant, **PAPER_BOX,
                                            wall_average=args.wall_average)
         runs[method], wall = _run(scene, args.t_end)
         out[method] = {"wall_time_s": wall, "n_particles": scene.particles.n}
-    free = sphjax.scenes.symmetric_reference(runs["image"].scene)
+    free = sphjax.scenes.symmetric_reference(runs["image"].scene, start=args.reference)
     runs["free"], wall = _run(free, args.t_end)
     out["free"] = {"wall_time_s": wall, "n_particles": free.particles.n}
 
@@ -85,7 +87,7 @@ def fig345(args):
     ax = fig.subplots()
     for key, label in METHODS + (("free", "free drop (symmetric reference)"),):
         h = runs[key].history
-        ke = h["kinetic_energy"][:, 0] * (0.5 if key == "free" else 1.0)  # half of the full circle
+        ke = h["kinetic_energy"][:, 0] * (0.5 if key == "free" else 1.0)  # half of the free drop
         ax.semilogy(h["t"][1:], ke[1:], label=label)
         late = h["t"] >= 0.8 * h["t"][-1]
         out[key]["ke_drop_late"] = float(np.mean(ke[late]))
@@ -260,6 +262,8 @@ def main():
                          "extrapolation; sessile_drop's default is mirror)")
     ap.add_argument("--contact-line", default="smooth_image", choices=["smooth_image", "image", "none"],
                     help="fig6/fig7: contact-line treatment")
+    ap.add_argument("--reference", default="circle", choices=["circle", "mirror"],
+                    help="fig345: the free drop's start (symmetric_reference; the committed figure: circle)")
     ap.add_argument("--eo", type=float, nargs="+", default=[0.001, 0.1, 1.0, 5.0, 20.0])
     ap.add_argument("--replot", action="store_true", help="fig7: redraw from the saved JSON")
     ap.add_argument("--snapshots", default=None, help="fig7: folder for one HDF5 file per case "
