@@ -4,7 +4,8 @@
 `sphjax.linear_modes` finds the square lattice a saddle under the background pressure with either
 kernel, and the hexagonal one stable with C4 only (experiments/README.md, "Linear stability").
 This script runs what that predicts for the drops, to t = 40 at Δx = 1/20 and 1/30: the free drop
-of Fig. 5 (`scenes.symmetric_reference`, its KE halved) and the sessile drop with the mirror point
+of Fig. 5 (`scenes.symmetric_reference`, its KE halved; the circle, and the paper's mirrored
+rectangle, ``free_mirror*``) and the sessile drop with the mirror point
 (the image method) and with the original method, each on both lattices and kernels where it
 says something, from the paper's rectangle and from the equilibrium semicircle (``*_cap``,
 ``start="cap"``). It records what `mirror_point.py` records (the KE and its window means, the
@@ -65,7 +66,7 @@ def plot(cases: dict):
     """results/hexagonal_lattice.png: the drop KE against t, one panel per resolution, with the
     mirror-point runs of the square lattice (results/mirror_point.json, dotted) for comparison;
     solid: hexagonal + C4 (sessile: from the cap), dash-dot: hexagonal + C4 from the rectangle,
-    dashed: one of the two changes only."""
+    dashed: one of the two changes only; purple: the free drop from the mirrored rectangle."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -97,7 +98,8 @@ def plot(cases: dict):
             at_rest_start = kw.get("start") == "cap" or (kind == "free" and not mirrored)
             line = ("-" if at_rest_start else "-.") if hex_c4 else (":" if not kw else "--")
             ke = np.maximum(np.asarray(c["ke"][1:]), 1e-30)
-            ax.semilogy(c["t"][1:], ke, color=colours[kind], lw=1.0, ls=line,
+            colour = "tab:purple" if mirrored else colours[kind]  # the paper's reference
+            ax.semilogy(c["t"][1:], ke, color=colour, lw=1.0, ls=line,
                         label=f"{label}: t≥30 {c['ke_last_quarter']:.1e}")
         ax.set(title=f"90°, Δx = 1/{inv}", xlabel="t")
         ax.legend(fontsize=7)
