@@ -39,7 +39,7 @@ def periodic_lattice(box: float, dx: float, lattice_name: str):
     return hexagonal_rows(columns, range(rows), dx), (columns * a, rows * s)
 
 
-def _two_phase_box(name, kwargs, box, inside, dx, length, mirror_centre=True, **kw):
+def _two_phase_box(name, kwargs, box, inside, dx, length, mirror_centre=False, **kw):
     """``inside(x, centre)``: the drop's particles, for the box's ``centre`` (its middle; with
     ``mirror_centre`` on the hexagonal lattice, x on the lattice's mirror line nearest the middle,
     `base.hexagonal_mirror_line`, so that a shape symmetric in x is cut symmetrically)."""
