@@ -6,9 +6,11 @@ t = 0, feels wall tensions whose Young angle θ_Y is 80°, 85°, 95° or 100°
 θ_Y; one that the particle lattice pins stays near 90°. Run on the square lattice with the quintic
 spline (the defaults) and on the hexagonal lattice with the Wendland C4 kernel, Δx = 1/20, t = 20,
 the default 2 × 1 box. The angle (the circle fit above 3h) and the base width are averaged over
-the last quarter; the fraction of the way from 90° to θ_Y is the angle's.
+the last quarter. The θ_Y = 90° run, the same cap with its own tensions, is the control: the
+lattice cap's angle is not exactly 90° (the circle fit on the 1/20 lattice reads 92.5° at t = 0),
+so the fraction of the way to θ_Y is (θ − θ₉₀)/(θ_Y − 90°), θ₉₀ the control's final angle.
 
-    python experiments/contact_line_pinning.py            # 8 runs, two at a time (~10 min on 2 cores)
+    python experiments/contact_line_pinning.py            # 10 runs, two at a time (~9 min on 2 cores)
     python experiments/contact_line_pinning.py --plot     # results/contact_line_pinning.png
 
 Writes results/contact_line_pinning.json.
@@ -30,7 +32,7 @@ HERE = pathlib.Path(__file__).parent
 OUT = HERE / "results" / "contact_line_pinning.json"
 INV_DX, T_END = 20, 20.0
 LATTICES = {"square_quintic": {}, "hexagonal_c4": {"lattice": "hexagonal", "kernel": "wendland_c4"}}
-YOUNG = (80, 85, 95, 100)
+YOUNG = (80, 85, 90, 95, 100)
 CASES = {f"{name}_{young}": (kw, young) for name, kw in LATTICES.items() for young in YOUNG}
 
 
@@ -51,14 +53,21 @@ def run_case(name: str) -> dict:
     h = {k: np.asarray(v) for k, v in result.history.items()}
     t, angle, base, ke = h["t"], h["contact_angle"], h["base_width"], h["kinetic_energy"][:, 0]
     late = t >= 0.75 * T_END
-    mean = float(angle[late].mean())
-    start = float(angle[0])
     return {"keywords": kw, "young": young, **tensions, "inv_dx": INV_DX, "t_end": T_END,
-            "wall_s": time.time() - started, "angle_start": start, "angle_last_quarter": mean,
-            "angle_last_quarter_std": float(angle[late].std()), "fraction_of_the_way": (mean - start) / (young - start),
+            "wall_s": time.time() - started, "angle_start": float(angle[0]),
+            "angle_last_quarter": float(angle[late].mean()), "angle_last_quarter_std": float(angle[late].std()),
             "base_start": float(base[0]), "base_last_quarter": float(base[late].mean()),
             "ke_last_quarter": float(ke[late].mean()), "t": t.tolist(), "angle": angle.tolist(),
             "base_width": base.tolist(), "ke": ke.tolist()}
+
+
+def fraction_of_the_way(cases: dict, name: str) -> float | None:
+    """(θ − θ₉₀)/(θ_Y − 90°): 1 for a contact line that reaches Young's angle, 0 for one held at
+    the control's angle θ₉₀ (None for the control itself, or without it)."""
+    c, control = cases[name], cases.get(name.rsplit("_", 1)[0] + "_90")
+    if control is None or c["young"] == 90:
+        return None
+    return (c["angle_last_quarter"] - control["angle_last_quarter"]) / (c["young"] - 90.0)
 
 
 def plot(cases: dict):
@@ -67,21 +76,22 @@ def plot(cases: dict):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(1, len(LATTICES), figsize=(5.5 * len(LATTICES), 4), sharey=True)
-    colours = dict(zip(YOUNG, ("tab:blue", "tab:cyan", "tab:orange", "tab:red")))
+    colours = dict(zip(YOUNG, ("tab:blue", "tab:cyan", "k", "tab:orange", "tab:red")))
     for ax, lattice in zip(axes, LATTICES):
         for young in YOUNG:
-            c = cases.get(f"{lattice}_{young}")
-            if c is None:
+            name = f"{lattice}_{young}"
+            if name not in cases:
                 continue
+            c, fraction = cases[name], fraction_of_the_way(cases, name)
+            share = "" if fraction is None else f" ({100 * fraction:.0f} %)"
             ax.plot(c["t"], c["angle"], color=colours[young],
-                    label=f"θ_Y = {young}°: {c['angle_last_quarter']:.1f}° ({100 * c['fraction_of_the_way']:.0f} %)")
+                    label=f"θ_Y = {young}°: {c['angle_last_quarter']:.1f}°{share}")
             ax.axhline(young, color=colours[young], lw=0.8, ls=":")
-        ax.axhline(90, color="k", lw=0.6)
         ax.set(title=lattice.replace("_", ", "), xlabel="t", ylim=(75, 105))
         ax.legend(fontsize=7)
     axes[0].set_ylabel("contact angle (deg); dotted: Young")
     fig.suptitle(f"90° cap at t = 0, wall tensions of θ_Y; Δx = 1/{INV_DX}, 2 × 1 box "
-                 "(in brackets: the fraction of the way from 90° to θ_Y over the last quarter)", fontsize=9)
+                 "(in brackets: the fraction of the way from the 90° control to θ_Y, last quarter)", fontsize=9)
     fig.tight_layout()
     fig.savefig(OUT.with_suffix(".png"), dpi=110)
 
@@ -108,13 +118,16 @@ def main():
     with ThreadPoolExecutor(args.jobs) as pool:
         for name, case in pool.map(one, args.cases):
             done[name] = dict(case, machine=machine)
-            print(f"{name:20s} θ_Y {case['young']}°: {case['angle_start']:.2f}° → {case['angle_last_quarter']:.2f}° "
-                  f"± {case['angle_last_quarter_std']:.2f} ({100 * case['fraction_of_the_way']:.0f} % of the way), "
-                  f"base {case['base_start']:.3f} → {case['base_last_quarter']:.3f}, KE {case['ke_last_quarter']:.1e}, "
-                  f"{case['wall_s']:.0f} s", flush=True)
     old = json.loads(OUT.read_text()) if OUT.exists() else {}
-    write_results(OUT, {"what": __doc__.split("\n")[0], "cases": {**old.get("cases", {}), **done}})
-    plot({**old.get("cases", {}), **done})
+    cases = {**old.get("cases", {}), **done}
+    write_results(OUT, {"what": __doc__.split("\n")[0], "cases": cases})
+    for name in sorted(done):
+        c, fraction = cases[name], fraction_of_the_way(cases, name)
+        share = "control" if fraction is None else f"{100 * fraction:.0f} % of the way"
+        print(f"{name:20s} θ_Y {c['young']}°: {c['angle_start']:.2f}° → {c['angle_last_quarter']:.2f}° "
+              f"± {c['angle_last_quarter_std']:.2f} ({share}), base {c['base_start']:.3f} → "
+              f"{c['base_last_quarter']:.3f}, KE {c['ke_last_quarter']:.1e}, {c['wall_s']:.0f} s")
+    plot(cases)
 
 
 if __name__ == "__main__":
