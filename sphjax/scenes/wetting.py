@@ -178,8 +178,9 @@ def sessile_drop(**kwargs):
                               free drop comes to rest, and so does this drop from start="cap"
                               with the image method (90°: KE 9.6·10⁻²⁴ over t ≥ 30 at Δx = 1/30;
                               from the rectangle 2.3·10⁻⁷ at 1/20, 8.1·10⁻⁹ at 1/30 but at
-                              92.1°; at 60° noisy, 2.6·10⁻⁵, and the 60°/120° angles 3–6°
-                              apart between starts: experiments/README.md);
+                              92.1°; at 60° noisy, 1–3·10⁻⁵; and it pins the contact line,
+                              advancing and receding starts ending 7–8° apart:
+                              experiments/README.md);
       dtype="float64", dt=None (from the criteria), dt_factor=1.0, chi=None, chi_factor=4.0,
       sound_speed=None, delta=0.01 (admissible density variation for the sound speed).
 
