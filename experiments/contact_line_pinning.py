@@ -21,10 +21,7 @@ import argparse
 import json
 import math
 import pathlib
-import subprocess
-import sys
 import time
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -109,15 +106,9 @@ def main():
         print(json.dumps(run_case(args.case)))
         return
     from _machine import machine_info, write_results
-    machine, done = machine_info(), {}
-
-    def one(name):
-        out = subprocess.run([sys.executable, __file__, "--case", name], capture_output=True, text=True, check=True)
-        return name, json.loads(out.stdout.strip().splitlines()[-1])
-
-    with ThreadPoolExecutor(args.jobs) as pool:
-        for name, case in pool.map(one, args.cases):
-            done[name] = dict(case, machine=machine)
+    from _processes import run_cases
+    machine = machine_info()
+    done = {name: dict(case, machine=machine) for name, case in run_cases(__file__, args.cases, args.jobs)}
     old = json.loads(OUT.read_text()) if OUT.exists() else {}
     cases = {**old.get("cases", {}), **done}
     write_results(OUT, {"what": __doc__.split("\n")[0], "cases": cases})

@@ -23,9 +23,6 @@ from __future__ import annotations
 import argparse
 import json
 import pathlib
-import subprocess
-import sys
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -123,18 +120,13 @@ def main():
         print(json.dumps(run_case(args.case)))
         return
     from _machine import machine_info, write_results
+    from _processes import run_cases
     machine, done = machine_info(), {}
-
-    def one(name):
-        out = subprocess.run([sys.executable, __file__, "--case", name], capture_output=True, text=True, check=True)
-        return name, json.loads(out.stdout.strip().splitlines()[-1])
-
-    with ThreadPoolExecutor(args.jobs) as pool:
-        for name, case in pool.map(one, sorted(args.cases, key=lambda n: -CASES[n][0])):
-            done[name] = dict(case, machine=machine)
-            angle = "" if case["angle_last_quarter"] is None else f", angle {case['angle_last_quarter']:.2f}°"
-            print(f"{name:20s} KE t∈[5,8] {case['ke_t5_8']:.1e}, t∈[12,16] {case['ke_t12_16']:.1e}, "
-                  f"t≥30 {case['ke_last_quarter']:.1e}{angle}, {case['wall_s']:.0f} s", flush=True)
+    for name, case in run_cases(__file__, sorted(args.cases, key=lambda n: -CASES[n][0]), args.jobs):
+        done[name] = dict(case, machine=machine)
+        angle = "" if case["angle_last_quarter"] is None else f", angle {case['angle_last_quarter']:.2f}°"
+        print(f"{name:20s} KE t∈[5,8] {case['ke_t5_8']:.1e}, t∈[12,16] {case['ke_t12_16']:.1e}, "
+              f"t≥30 {case['ke_last_quarter']:.1e}{angle}, {case['wall_s']:.0f} s", flush=True)
     old = json.loads(path.read_text()) if path.exists() else {}  # read late: another invocation may have written
     write_results(path, {"what": __doc__.split("\n")[0], "cases": {**old.get("cases", {}), **done}})
 

@@ -37,10 +37,7 @@ from __future__ import annotations
 import argparse
 import json
 import pathlib
-import subprocess
-import sys
 import time
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -288,22 +285,18 @@ def main():
         return
     from _machine import machine_info, write_results
     path = HERE / "results" / "mirror_point.json"
+    from _processes import run_cases
     machine, done = machine_info(), {}
-
-    def one(name):
-        done = subprocess.run([sys.executable, __file__, "--case", name, "--t-end", str(args.t_end)],
-                              capture_output=True, text=True, check=True)
-        stored = name + ("" if args.t_end == T_END else f"_t{args.t_end:g}")
-        return stored, json.loads(done.stdout.strip().splitlines()[-1])
-
-    with ThreadPoolExecutor(args.jobs) as pool:
-        for name, case in pool.map(one, sorted(args.cases, key=lambda n: -CASES[n][0])):
-            done[name] = dict(case, machine=machine)
-            angle = ("" if case["angle_last_quarter"] is None else
-                     f", angle {case['angle_last_quarter']:.2f}° ± {case['angle_last_quarter_std']:.2f}")
-            print(f"{name:22s} steps {len(case['base_steps'])}, KE t∈[5,8] {case['ke_t5_8']:.1e}, t≥10 "
-                  f"{case['ke_t_ge_10']:.1e}, last quarter {case['ke_last_quarter']:.1e}{angle}, {case['wall_s']:.0f} s",
-                  flush=True)
+    suffix = "" if args.t_end == T_END else f"_t{args.t_end:g}"  # a run to another end is stored apart
+    for name, case in run_cases(__file__, sorted(args.cases, key=lambda n: -CASES[n][0]), args.jobs,
+                                ("--t-end", str(args.t_end))):
+        name += suffix
+        done[name] = dict(case, machine=machine)
+        angle = ("" if case["angle_last_quarter"] is None else
+                 f", angle {case['angle_last_quarter']:.2f}° ± {case['angle_last_quarter_std']:.2f}")
+        print(f"{name:22s} steps {len(case['base_steps'])}, KE t∈[5,8] {case['ke_t5_8']:.1e}, t≥10 "
+              f"{case['ke_t_ge_10']:.1e}, last quarter {case['ke_last_quarter']:.1e}{angle}, {case['wall_s']:.0f} s",
+              flush=True)
     old = json.loads(path.read_text()) if path.exists() else {}  # read late: another invocation may have written
     out = {"what": __doc__.split("\n")[0], "cases": {**old.get("cases", {}), **done},
            "patch_study": old.get("patch_study", {})}
