@@ -9,6 +9,16 @@ import sys
 from concurrent.futures import ThreadPoolExecutor
 
 
+def add_case_arguments(parser, cases):
+    """The options of this protocol on ``parser``: --case NAME (run one case in this process and
+    print its JSON, what `run_cases` calls), --cases (default: all of ``cases``) and --jobs."""
+    names = sorted(cases)
+    parser.add_argument("--case", choices=names, help="run one case in this process and print its JSON")
+    parser.add_argument("--cases", nargs="+", choices=names, default=names,
+                        help="run these (default: all) and merge them into the existing JSON")
+    parser.add_argument("--jobs", type=int, default=2)
+
+
 def run_cases(script, names, jobs: int = 2, extra_args=()):
     """Yield ``(name, case)`` in the order of ``names``, running ``python script --case NAME
     *extra_args`` ``jobs`` at a time; ``case`` is the JSON on the last line of its stdout."""

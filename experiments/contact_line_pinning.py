@@ -25,6 +25,8 @@ import time
 
 import numpy as np
 
+from _processes import add_case_arguments, run_cases
+
 HERE = pathlib.Path(__file__).parent
 OUT = HERE / "results" / "contact_line_pinning.json"
 INV_DX, T_END = 20, 20.0
@@ -95,9 +97,7 @@ def plot(cases: dict):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--case", choices=sorted(CASES), help="run one case in this process and print its JSON")
-    parser.add_argument("--cases", nargs="+", choices=sorted(CASES), default=sorted(CASES))
-    parser.add_argument("--jobs", type=int, default=2)
+    add_case_arguments(parser, CASES)
     parser.add_argument("--plot", action="store_true", help="only draw the PNG from the JSON")
     args = parser.parse_args()
     if args.plot:
@@ -106,7 +106,6 @@ def main():
         print(json.dumps(run_case(args.case)))
         return
     from _machine import machine_info, write_results
-    from _processes import run_cases
     machine = machine_info()
     done = {name: dict(case, machine=machine) for name, case in run_cases(__file__, args.cases, args.jobs)}
     old = json.loads(OUT.read_text()) if OUT.exists() else {}

@@ -26,6 +26,7 @@ import pathlib
 
 import numpy as np
 
+from _processes import add_case_arguments, run_cases
 from mirror_point import run_free_drop, run_sessile_drop
 
 HERE = pathlib.Path(__file__).parent
@@ -107,9 +108,7 @@ def plot(cases: dict):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--case", choices=sorted(CASES), help="run one case in this process and print its JSON")
-    parser.add_argument("--cases", nargs="+", choices=sorted(CASES), default=sorted(CASES))
-    parser.add_argument("--jobs", type=int, default=2)
+    add_case_arguments(parser, CASES)
     parser.add_argument("--plot", action="store_true", help="only draw results/hexagonal_lattice.png from the JSON")
     args = parser.parse_args()
     path = HERE / "results" / "hexagonal_lattice.json"
@@ -120,7 +119,6 @@ def main():
         print(json.dumps(run_case(args.case)))
         return
     from _machine import machine_info, write_results
-    from _processes import run_cases
     machine, done = machine_info(), {}
     for name, case in run_cases(__file__, sorted(args.cases, key=lambda n: -CASES[n][0]), args.jobs):
         done[name] = dict(case, machine=machine)

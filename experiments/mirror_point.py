@@ -41,6 +41,8 @@ import time
 
 import numpy as np
 
+from _processes import add_case_arguments, run_cases
+
 HERE = pathlib.Path(__file__).parent
 MIRROR = {"wall_average": "mirror"}
 S = {"wall_average": "shepard"}
@@ -266,10 +268,7 @@ def plot_growth(cases: dict, t_end: float):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--case", choices=sorted(CASES), help="run one case in this process and print its JSON")
-    parser.add_argument("--cases", nargs="+", choices=sorted(CASES), default=sorted(CASES),
-                        help="run these (default: all) and merge them into the existing JSON")
-    parser.add_argument("--jobs", type=int, default=2)
+    add_case_arguments(parser, CASES)
     parser.add_argument("--t-end", type=float, default=T_END,
                         help=f"end time (default {T_END:g}); other end times are stored as <case>_t<t-end>")
     parser.add_argument("--plot", action="store_true",
@@ -285,7 +284,6 @@ def main():
         return
     from _machine import machine_info, write_results
     path = HERE / "results" / "mirror_point.json"
-    from _processes import run_cases
     machine, done = machine_info(), {}
     suffix = "" if args.t_end == T_END else f"_t{args.t_end:g}"  # a run to another end is stored apart
     for name, case in run_cases(__file__, sorted(args.cases, key=lambda n: -CASES[n][0]), args.jobs,

@@ -26,6 +26,8 @@ import time
 import numpy as np
 
 import sphjax
+from sphjax.kernels import KERNELS
+from sphjax.scenes.base import LATTICES
 
 OUT = pathlib.Path(__file__).parent / "results" / "static_angles.json"
 WALL_TENSIONS = {60: (0.5, 1.0), 90: (0.0, 0.0), 120: (1.0, 0.5)}  # (σ¹ʷ, σ²ʷ), σ¹² = 1
@@ -242,8 +244,8 @@ def main():
                     help="where the walls' fields are averaged from (Model.wall_average)")
     ap.add_argument("--chi-factor", type=float, default=CHI_FACTOR,
                     help=f"background pressure χ as a multiple of the flat interface's dip (default {CHI_FACTOR:g})")
-    ap.add_argument("--lattice", default="square", choices=["square", "hexagonal"])
-    ap.add_argument("--kernel", default="quintic", choices=["quintic", "wendland_c4"])
+    ap.add_argument("--lattice", default="square", choices=LATTICES)
+    ap.add_argument("--kernel", default="quintic", choices=KERNELS)
     ap.add_argument("--plot", action="store_true", help="only draw results/static_angles_long.png from the JSON")
     ap.add_argument("--plot-hexagonal", action="store_true", help="only draw results/static_angles_hexagonal.png "
                     "from the JSON and print its table")
