@@ -269,11 +269,48 @@ class Model:
 
 
 @dataclasses.dataclass(frozen=True)
-class Scene:
-    """Everything a run needs: initial `State`, `Particles`, `Params`, `Model`, and ``info``.
+class Scales:
+    """The scales a scene was built with, which the engine reads (typed, stored with a run).
 
-    ``info`` holds the builder's name and keyword arguments plus geometry the observables use
-    (e.g. drop centre and radius, wall position). Scenes build inputs; they never run anything.
+    sound_speed     c, the largest sound speed of the phases, (γ p0/ρ_min)^(1/2).
+    delta           the admissible relative density variation δ the sound speed was chosen for.
+    velocity_scale  U, the flow speed the sound speed was chosen for (capillary or gravity
+                    velocity); the failure checks bound the kinetic energy with it.
+    length          L, the length scale of the sound-speed and background-pressure rules.
+    dt_limits       the time-step criteria ``{name: Δt}`` (`integrate.time_step_limits`).
+    dt_stable       the smallest of them; a run refuses ``params.dt`` above it unless
+                    ``allow_unstable_dt``.
+    allow_unstable_dt  the builder accepted a dt above ``dt_stable``.
+    """
+
+    sound_speed: float
+    delta: float
+    velocity_scale: float
+    length: float
+    dt_limits: dict
+    dt_stable: float
+    allow_unstable_dt: bool = False
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Scales":
+        return cls(**d)
+
+
+@dataclasses.dataclass(frozen=True)
+class Scene:
+    """Everything a run needs: initial `State`, `Particles`, `Params`, `Model`, the wall geometry,
+    the scales, the names of the shape observables a run records, and ``info``.
+
+    walls        `geometry.Walls` (None without walls): the solid's signed distance, normals and
+                 mirror points; the penetration check and the drop-shape observables read it.
+    scales       `Scales`: sound speed, δ, velocity and length scales, time-step limits.
+    observables  names in `sphjax.observables.SHAPE_OBSERVABLES` that `simulate` records besides
+                 the built-in ones (e.g. ``("contact_angle", "drop_height", "base_width")``).
+    info         what describes the scene to a person: the builder's name and keyword arguments,
+                 the reference values (Young angle, circular cap, ...). The engine never reads it.
     """
 
     state: State
@@ -281,6 +318,9 @@ class Scene:
     params: Params
     model: Model
     info: dict
+    walls: Any = None
+    scales: Scales | None = None
+    observables: tuple = ()
 
     @property
     def name(self) -> str:

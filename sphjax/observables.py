@@ -88,3 +88,8 @@ def spurious_current(state: State, scene: Scene):
     fluid = ~np.asarray(scene.particles.is_wall)
     speed = np.sqrt(np.sum(np.asarray(state.velocity)[fluid] ** 2, axis=-1)).max()
     return float(speed * float(scene.params.eta[0]) / float(scene.params.sigma[0, 1]))
+
+
+# Shape observables a scene can ask `simulate` to record (`Scene.observables` names them): each
+# is ``fn(state, scene) -> array``, jittable. A stored run names them, so `resume` finds them here.
+SHAPE_OBSERVABLES = {"contact_angle": contact_angle, "drop_height": drop_height, "base_width": base_width}
