@@ -10,7 +10,7 @@ import numpy as np
 from .. import scales, validation
 from ..integrate import time_step_limits
 from ..kernels import KERNELS
-from ..model import DTYPES, Domain, Model, Params, Particles, Scene, State
+from ..model import DTYPES, Domain, Model, Params, Particles, Scales, Scene, State
 
 # Keywords every builder accepts on top of its own (check_kwargs lets them through; assemble
 # reads them from the builder's kwargs, so a builder need not pass them on explicitly).
@@ -140,7 +140,7 @@ def assemble(*, name: str, kwargs: dict, position, phase, is_wall, domain: Domai
              dt: float | None = None, dt_factor: float = 1.0, dtype: str = "float64",
              contact_line: str = "none", wall_stress: str = "S", wall_pressure: str = "traction",
              wall_average: str = "shepard", wall_mirror=None, no_slip: bool = True,
-             info: dict | None = None, allow_unstable_dt: bool | None = None) -> Scene:
+             info: dict | None = None, allow_unstable_dt: bool | None = None, walls=None) -> Scene:
     """Build a `Scene` from particles and physical data, choosing c, p0, χ and Δt by the
     documented rules (`sphjax.scales`, `sphjax.integrate.time_step_limits`) unless given. The
     kernel (`Model.kernel`) is the builder's ``kernel`` keyword (`UNIVERSAL_KWARGS`).
@@ -239,7 +239,11 @@ def assemble(*, name: str, kwargs: dict, position, phase, is_wall, domain: Domai
             "n_fluid": int((~is_wall).sum()), "n_wall": int(is_wall.sum()), "delta": float(delta),
             "length": float(length), "velocity_scale": float(velocity_scale)}
     meta.update(info or {})
-    return Scene(state=state, particles=particles, params=params, model=model, info=meta)
+    scene_scales = Scales(sound_speed=c_max, delta=float(delta), velocity_scale=float(velocity_scale),
+                          length=float(length), dt_limits={k: float(v) for k, v in limits.items()}, dt_stable=float(dt_stable),
+                          allow_unstable_dt=bool(allow_unstable_dt))
+    return Scene(state=state, particles=particles, params=params, model=model, info=meta, walls=walls,
+                 scales=scene_scales, observables=tuple(meta.get("observables", {})))
 
 
 def sigma_matrix(n_phases: int, walls: bool, **named) -> np.ndarray:

@@ -20,6 +20,7 @@ from typing import NamedTuple
 import jax.numpy as jnp
 import numpy as np
 
+from ..geometry import Plane, Walls
 from ..model import Domain
 from .base import (check_lattice, hexagonal_mirror_line, hexagonal_rows, hexagonal_spacing, lattice,
                    wall_mirror_from_distance)
@@ -60,6 +61,11 @@ class Channel(NamedTuple):
     wall_mirror: np.ndarray  # [Nw, 2] 2 d_w n_w of each wall particle (`Particles.wall_mirror`)
     width: float  # the periodic width, nx·dx (hexagonal: nx·a)
     centre_x: float  # the lattice's vertical mirror line nearest width/2 (square: width/2), where drops are centred
+
+    @property
+    def surfaces(self) -> Walls:
+        """The floor y = 0 and the lid y = lid_y as `geometry.Walls`."""
+        return Walls((Plane((0.0, 0.0), (0.0, 1.0)), Plane((0.0, self.lid_y), (0.0, -1.0))))
 
 
 def walled_channel(box_width: float, box_height: float, dx: float, h_factor: float,

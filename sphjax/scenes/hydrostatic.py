@@ -99,7 +99,7 @@ def hydrostatic_column(**kwargs):
         gravity=(0.0, -g), length=depth, height=depth, delta=kw["delta"], chi_factor=kw["chi_factor"],
         chi=kw["chi"], sound_speed=kw["sound_speed"], dt=kw["dt"], dt_factor=kw["dt_factor"], dtype=kw["dtype"],
         no_slip=kw["no_slip"], wall_average=kw["wall_average"],
-        wall_mirror=channel.wall_mirror)
+        wall_mirror=channel.wall_mirror, walls=channel.surfaces)
     rho0, p0, chi = kw["rho"], float(scene.params.p0), float(scene.params.chi)
     gamma = scene.model.gamma
     y_rows, rho_rows, rho_b, rho_t = _hydrostatic_profile(n_rows, dx, rho0, p0, g, gamma)

@@ -78,7 +78,7 @@ def _assemble_drop(name: str, kwargs: dict, kw: dict, channel: Channel, in_drop,
         height=height, delta=kw["delta"], chi_factor=kw["chi_factor"], chi=kw["chi"],
         sound_speed=kw["sound_speed"], dt=kw["dt"], dt_factor=kw["dt_factor"], dtype=kw["dtype"],
         contact_line=kw["contact_line"], wall_stress=kw["wall_stress"], wall_pressure=kw["wall_pressure"],
-        wall_average=kw["wall_average"], wall_mirror=channel.wall_mirror,
+        wall_average=kw["wall_average"], wall_mirror=channel.wall_mirror, walls=channel.surfaces,
         no_slip=kw["no_slip"], info=info)
 
 
