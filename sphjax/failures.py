@@ -9,12 +9,12 @@ The causes, in the order of priority used to name *the* cause when several fire 
 
 ``nan``               a non-finite position, velocity, density or pressure (any particle).
 ``left_domain``       a particle outside the `Domain` ``[lo, hi)`` on a non-periodic axis.
-``wall_penetration``  a fluid particle below the bottom wall surface ``info["wall_y"]`` or above
-                      the lid surface ``info["lid_y"]`` (the y axis, axis 1), by more than
-                      ``wall_margin`` dx. Scenes without these keys are not checked for it.
+``wall_penetration``  a fluid particle inside a wall deeper than ``wall_margin`` dx: φ(x) > wall_margin·dx,
+                      φ the signed distance of ``scene.walls`` (`sphjax.geometry`, > 0 in the
+                      solid), so any wall orientation is checked. Scenes without walls are not.
 ``density``           max over fluid particles of ``|ρ/ρ0 − 1|`` above ``max_density_error``
-                      (default 10 × the scene's design density variation δ, ``info["delta"]``,
-                      i.e. 0.1 for the default δ = 0.01).
+                      (default 10 × the scene's design density variation δ, ``scene.scales.delta``,
+                      i.e. 0.1 for δ = 0.01).
 ``kinetic_energy``    total fluid kinetic energy above ``ke_factor`` (100) × max(E_ref, E_seen),
                       see below.
 ``neighbour_overflow``  (host side) the neighbour list kept overflowing after re-allocations.
@@ -24,16 +24,15 @@ energy into motion, so the kinetic energy stays below the energy available at th
 
     E_ref = E_k(0) + ½ M (U² + (δ c)²)
 
-with M the fluid mass, U the velocity scale the scene was built with (``info["velocity_scale"]``:
-max((σ/(ρ_min L))^(1/2), (|g| H)^(1/2)), the capillary and gravity velocities), c the sound speed
-and δ the design density variation ((δc)² is the acoustic velocity of a δ-compression, so the
-floor is never zero). For the periodic drop ½ M U² = ½ σ A/L ≈ 2 σ against a surface energy of
-2πRσ ≈ 1.6 σ. E_seen is the largest total kinetic energy of all steps of the chunks before the
-current one; including it keeps scenes with a genuinely energetic flow (an initial velocity
-field, forcing the estimate misses) from being flagged, at the price that a blow-up slower than
-a factor ``ke_factor`` per chunk is left to the density and NaN checks. The relaxation transients
-of periodic_drop and square_drop (E_k rising from 0 to ≈ 0.01–0.1 E_ref, then decaying) stay
-three orders of magnitude below the bound.
+with M the fluid mass and, from ``scene.scales`` (`model.Scales`), U the velocity scale the
+scene was built with (``velocity_scale``: max((σ/(ρ_min L))^(1/2), (|g| H)^(1/2)), the capillary
+and gravity velocities), c the sound speed (``sound_speed``) and δ the design density variation
+(``delta``); (δc)² is the acoustic velocity of a δ-compression, so the floor is never zero. For
+the periodic drop of radius R (L = R) in a box of side B, ½ M U² = ½ σ B²/R against a surface
+energy of 2πRσ. E_seen is the largest total kinetic energy of all steps of the chunks before the current
+one; including it keeps scenes with a genuinely energetic flow (an initial velocity field,
+forcing the estimate misses) from being flagged, at the price that a blow-up slower than a
+factor ``ke_factor`` per chunk is left to the density and NaN checks.
 """
 from __future__ import annotations
 
@@ -43,11 +42,10 @@ import math
 import jax.numpy as jnp
 import numpy as np
 
-from .model import Scene, State
+from .model import Scales, Scene, State
 
 CAUSES = ("nan", "left_domain", "wall_penetration", "density", "kinetic_energy")
 HOST_CAUSES = ("neighbour_overflow",)
-WALL_AXIS = 1  # "wall_y" / "lid_y" are heights along axis 1
 N_WORST = 5
 
 
@@ -55,10 +53,9 @@ N_WORST = 5
 class Limits:
     """Bounds of the failure checks (see the module docstring).
 
-    max_density_error  bound on max|ρ/ρ0 − 1| of fluid particles; None: 10 × ``info["delta"]``
-                       (0.1 for scenes without it).
+    max_density_error  bound on max|ρ/ρ0 − 1| of fluid particles; None: 10 × ``scene.scales.delta``.
     ke_factor          kinetic-energy blow-up factor over max(E_ref, E_seen).
-    wall_margin        tolerated distance (in dx) of a fluid particle beyond a wall surface.
+    wall_margin        tolerated depth (in dx) of a fluid particle inside a wall, φ(x) <= wall_margin·dx.
     """
 
     max_density_error: float | None = None
@@ -77,7 +74,7 @@ class Limits:
     def density_bound(self, scene: Scene) -> float:
         if self.max_density_error is not None:
             return float(self.max_density_error)
-        return 10.0 * float(scene.info.get("delta", 0.01))
+        return 10.0 * _scales(scene).delta
 
 
 def _is_number(x) -> bool:
@@ -87,52 +84,55 @@ def _is_number(x) -> bool:
 # ----------------------------------------------------------------------------- scales and bounds
 
 
-def velocity_scale(scene: Scene) -> float:
-    """``info["velocity_scale"]`` or, for scenes built elsewhere, the same rule from Params:
-    max((σ_max/(ρ_min L))^(1/2), (|g| L)^(1/2)) with L the smallest box length."""
-    if "velocity_scale" in scene.info:
-        return float(scene.info["velocity_scale"])
-    p = scene.params
-    length = min(scene.model.domain.length)
-    sigma = float(np.max(np.asarray(p.sigma))) if np.size(p.sigma) else 0.0
-    g = float(np.linalg.norm(np.asarray(p.gravity)))
-    return max(math.sqrt(sigma / (float(np.min(np.asarray(p.rho0))) * length)), math.sqrt(g * length))
+def _scales(scene: Scene) -> Scales:
+    if not isinstance(scene.scales, Scales):
+        raise ValueError(f"scene '{scene.name}': scene.scales must be a model.Scales (the failure bounds use its "
+                         f"delta, velocity_scale and sound_speed), got {scene.scales!r}; build the scene with "
+                         f"scenes.base.assemble or pass scales=Scales(...)")
+    return scene.scales
 
 
 def reference_energy(scene: Scene, state: State) -> float:
-    """E_ref = E_k(state) + ½ M (U² + (δ c)²) of the module docstring (host floats)."""
+    """E_ref = E_k(state) + ½ M (U² + (δ c)²) of the module docstring (host floats), with U, δ
+    and c from ``scene.scales``."""
+    s = _scales(scene)
     fluid = ~np.asarray(scene.particles.is_wall)
     mass = np.asarray(scene.particles.mass, dtype=float)[fluid]
     v2 = np.sum(np.asarray(state.velocity, dtype=float)[fluid] ** 2, axis=-1)
     ek0 = 0.5 * float(np.sum(mass * v2))
-    delta = float(scene.info.get("delta", 0.01))
-    c = float(scene.info.get("sound_speed", math.sqrt(7.0 * float(scene.params.p0) / float(np.min(np.asarray(scene.params.rho0))))))
-    return ek0 + 0.5 * float(np.sum(mass)) * (velocity_scale(scene) ** 2 + (delta * c) ** 2)
+    return ek0 + 0.5 * float(np.sum(mass)) * (s.velocity_scale ** 2 + (s.delta * s.sound_speed) ** 2)
 
 
 def bounds(scene: Scene, limits: Limits, ke_bound: float) -> dict:
     """The check bounds as arrays for the jitted chunk (dynamic: changing them never recompiles).
 
     ``lo``/``hi`` ``[d]``: domain bounds on non-periodic axes, ∓inf on periodic ones;
-    ``wall_lo``/``wall_hi``: the wall surfaces (minus/plus the margin), ∓inf without walls;
-    ``max_density_error`` and ``ke_bound``.
+    ``wall_point``/``wall_normal`` ``[k, d]``: a point and the unit normal into the fluid of each
+    plane of ``scene.walls`` (k = 0 without walls), so that φ(x) = max_j −(x − p_j)·n_j;
+    ``wall_depth``: the tolerated depth ``wall_margin``·dx; ``max_density_error`` and ``ke_bound``.
     """
     m = scene.model
     ftype = m.float_dtype
     lo = [l if not p else -np.inf for l, p in zip(m.domain.lo, m.domain.periodic)]
     hi = [h if not p else np.inf for h, p in zip(m.domain.hi, m.domain.periodic)]
-    margin = limits.wall_margin * m.dx
-    wall_lo = float(scene.info["wall_y"]) - margin if scene.info.get("wall_y") is not None else -np.inf
-    wall_hi = float(scene.info["lid_y"]) + margin if scene.info.get("lid_y") is not None else np.inf
-    if m.dim <= WALL_AXIS:
-        wall_lo, wall_hi = -np.inf, np.inf
+    planes = scene.walls.planes if scene.walls is not None else ()
+    points = np.asarray([p.point for p in planes], dtype=float).reshape(len(planes), m.dim)
+    normals = np.asarray([p.normal for p in planes], dtype=float).reshape(len(planes), m.dim)
     return {"lo": jnp.asarray(lo, ftype), "hi": jnp.asarray(hi, ftype),
-            "wall_lo": jnp.asarray(wall_lo, ftype), "wall_hi": jnp.asarray(wall_hi, ftype),
+            "wall_point": jnp.asarray(points, ftype), "wall_normal": jnp.asarray(normals, ftype),
+            "wall_depth": jnp.asarray(limits.wall_margin * m.dx, ftype),
             "max_density_error": jnp.asarray(limits.density_bound(scene), ftype),
             "ke_bound": jnp.asarray(ke_bound, ftype)}
 
 
 # ----------------------------------------------------------------------------- the jitted checks
+
+
+def wall_distance(x, point, normal):
+    """φ(x) = max_j −(x − p_j)·n_j ``[N]`` of positions ``x[N, d]`` for planes ``point``/``normal``
+    ``[k, d]`` (`geometry.Walls.signed_distance`; −inf for k = 0); jittable."""
+    phi = -jnp.sum((x[:, None, :] - point[None]) * normal[None], axis=-1)  # [N, k]
+    return jnp.max(phi, axis=-1, initial=-jnp.inf)
 
 
 def _density_deviation(state, particles, params, n_phases):
@@ -147,11 +147,8 @@ def step_flags(state: State, particles, params, model, b: dict):
               & jnp.all(jnp.isfinite(state.density)) & jnp.all(jnp.isfinite(state.pressure)))
     x = state.position
     outside = jnp.any((x < b["lo"]) | (x >= b["hi"]))
-    if model.dim > WALL_AXIS:
-        y = x[:, WALL_AXIS]
-        penetrated = jnp.any(fluid & ((y < b["wall_lo"]) | (y > b["wall_hi"])))
-    else:
-        penetrated = jnp.zeros((), bool)
+    depth = wall_distance(x, b["wall_point"], b["wall_normal"])
+    penetrated = jnp.any(fluid & (depth > b["wall_depth"]))
     dens = jnp.max(jnp.where(fluid, _density_deviation(state, particles, params, model.n_phases), 0.0))
     ke = jnp.sum(jnp.where(fluid, 0.5 * particles.mass * jnp.sum(state.velocity**2, axis=-1), 0.0))
     flags = jnp.stack([~finite, outside, penetrated, dens > b["max_density_error"], ke > b["ke_bound"]])
@@ -210,15 +207,16 @@ def diagnose(state: State, scene: Scene, b: dict, flags) -> list[dict]:
                             zip(scene.model.domain.lo, scene.model.domain.hi, scene.model.domain.periodic) if not per)
             text = f"{int(out_mask.sum())} particle(s) outside the domain {box} on its non-periodic axes (positions)"
         elif cause == "wall_penetration":
-            y = x[:, WALL_AXIS]
-            wl, wh = float(b["wall_lo"]), float(b["wall_hi"])
-            depth = np.maximum(wl - y, y - wh)
-            mask = fluid & ((y < wl) | (y > wh))
+            depth = np.asarray(wall_distance(jnp.asarray(x), jnp.asarray(b["wall_point"], x.dtype),
+                                             jnp.asarray(b["wall_normal"], x.dtype)))
+            allowed = float(b["wall_depth"])
+            mask = fluid & (depth > allowed)
             idx = _top(depth, mask)
-            worst = [(int(i), f"y = {y[i]:.4g}") for i in idx]
-            surfaces = " and ".join(s for s in (f"y >= {wl:.4g}" if np.isfinite(wl) else "",
-                                                f"y <= {wh:.4g}" if np.isfinite(wh) else "") if s)
-            text = f"{int(mask.sum())} fluid particle(s) inside a wall (fluid must stay at {surfaces})"
+            dx = scene.model.dx
+            worst = [(int(i), f"depth {depth[i]:.4g} = {depth[i] / dx:.3g} dx at {_fmt(x[i])}") for i in idx]
+            text = (f"{int(mask.sum())} fluid particle(s) inside a wall, up to {float(np.max(depth[mask])):.4g} "
+                    f"= {float(np.max(depth[mask])) / dx:.3g} dx beyond its surface (allowed depth "
+                    f"wall_margin·dx = {allowed:.4g})")
         elif cause == "density":
             phase = np.clip(np.asarray(scene.particles.phase), 0, scene.model.n_phases - 1)
             dev = np.abs(rho / np.asarray(scene.params.rho0, float)[phase] - 1.0)

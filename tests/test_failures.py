@@ -10,12 +10,16 @@ Small scenes (400 particles, at most a few hundred steps). Measured behaviour th
   +7 with the default χ) and the spurious currents grow, but no failure check fires. The test
   pins that: no error, negative recorded min pressure.
 """
+import math
+
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 import sphjax
 from sphjax import failures, io
+from sphjax.geometry import Plane, Walls
 from sphjax.model import Domain
 from sphjax.scenes import periodic_drop, square_drop
 from sphjax.scenes.base import assemble, lattice, sigma_matrix
@@ -25,7 +29,7 @@ DX = 1 / 20
 
 @pytest.fixture(scope="module")
 def stable_dt():
-    return periodic_drop(dx=DX).info["dt_stable"]
+    return periodic_drop(dx=DX).scales.dt_stable
 
 
 @pytest.fixture(scope="module")
@@ -117,7 +121,8 @@ def _channel():
     domain = Domain((0.0, -rows * DX - margin), (width, depth + rows * DX + margin), (True, False))
     return assemble(name="channel", kwargs={}, position=x, phase=np.where(is_wall, 1, 0), is_wall=is_wall,
                     domain=domain, dx=DX, h_factor=1.0, rho0=[1.0], eta=[0.1], sigma=sigma_matrix(1, True),
-                    gravity=(0.0, 0.0), length=depth, sound_speed=10.0, info={"wall_y": 0.0, "lid_y": depth})
+                    gravity=(0.0, 0.0), length=depth, sound_speed=10.0,
+                    walls=Walls((Plane((0.0, 0.0), (0.0, 1.0)), Plane((0.0, depth), (0.0, -1.0)))))
 
 
 @pytest.fixture(scope="module")
@@ -145,7 +150,8 @@ def test_wall_penetration_bottom(channel):
     e = exc.value
     assert e.cause == "wall_penetration" and e.step == 1
     assert e.worst[0]["worst"][0][0] == bottom
-    assert f"#{bottom} (y = -0.0125)" in str(e)
+    assert f"#{bottom} (depth 0.0125 = 0.25 dx at (" in str(e)
+    assert "up to 0.0125 = 0.25 dx beyond its surface (allowed depth wall_margin·dx = 0)" in str(e)
     _assert_good(e.result.state)
     assert float(e.result.state.time) == 0.0
 
@@ -158,7 +164,7 @@ def test_wall_penetration_lid(channel):
     with pytest.raises(sphjax.SimulationError) as exc:
         sphjax.simulate(channel, 5 * dt, n_records=1, initial_state=start)
     assert exc.value.cause == "wall_penetration" and exc.value.worst[0]["worst"][0][0] == top
-    assert "y <= 0.5" in str(exc.value)
+    assert "inside a wall, up to 0.0125 = 0.25 dx" in str(exc.value)
 
 
 def test_leaving_the_domain(channel):
@@ -209,7 +215,41 @@ def test_diagnose_orders_causes_by_priority(channel):
 def test_reference_energy_rule():
     scene = periodic_drop(dx=DX)
     # ½ M (U² + (δc)²) with U² = σ/(ρ R) = 4, M = 1, δc = 0.01 c
-    expected = 0.5 * (4.0 + (0.01 * scene.info["sound_speed"]) ** 2)
+    expected = 0.5 * (4.0 + (0.01 * scene.scales.sound_speed) ** 2)
     assert failures.reference_energy(scene, scene.state) == pytest.approx(expected)
     assert failures.Limits().density_bound(scene) == pytest.approx(0.1)
     assert failures.Limits().density_bound(periodic_drop(dx=DX, delta=0.02)) == pytest.approx(0.2)
+
+
+@pytest.mark.parametrize("alpha", [0.0, 30.0, 90.0, 135.0])
+def test_penetration_check_works_for_any_wall_orientation(alpha):
+    """A single plane wall through (0.5, 0.5) with normal at angle α: fluid particles on its fluid
+    side pass, one pushed (1/4) dx into the solid fails, and only beyond wall_margin."""
+    n = np.array([math.cos(math.radians(alpha)), math.sin(math.radians(alpha))])
+    t = np.array([-n[1], n[0]])
+    point = np.array([0.5, 0.5])
+    fluid = point + DX * np.array([[a + 0.5 * b, b + 0.5] for a in range(-6, 7) for b in range(4)]) @ np.stack([t, n])
+    wall = point + DX * np.array([[a + 0.5, -(b + 0.5)] for a in range(-6, 7) for b in range(3)]) @ np.stack([t, n])
+    x = np.concatenate([fluid, wall])
+    is_wall = np.arange(len(x)) >= len(fluid)
+    domain = Domain((-1.0, -1.0), (2.0, 2.0), (False, False))
+    scene = assemble(name="plane", kwargs={}, position=x, phase=np.where(is_wall, 1, 0), is_wall=is_wall,
+                     domain=domain, dx=DX, h_factor=1.0, rho0=[1.0], eta=[0.1], sigma=sigma_matrix(1, True),
+                     gravity=(0.0, 0.0), length=0.2, sound_speed=10.0,
+                     walls=Walls((Plane(tuple(point), tuple(n)),)))
+    check = jax.jit(lambda s, b: failures.step_flags(s, scene.particles, scene.params, scene.model, b)[0])
+    b = failures.bounds(scene, failures.Limits(), ke_bound=1.0)
+    assert not np.asarray(check(scene.state, b)).any()
+    pushed = scene.state.replace(position=scene.state.position.at[0].set(jnp.asarray(point - 0.25 * DX * n)))
+    assert list(np.asarray(check(pushed, b))) == [False, False, True, False, False]
+    lenient = failures.bounds(scene, failures.Limits(wall_margin=0.5), ke_bound=1.0)
+    assert not np.asarray(check(pushed, lenient)).any()
+    assert check._cache_size() == 1  # the margin and the planes are data: no recompilation
+    found = failures.diagnose(pushed, scene, b, np.asarray(check(pushed, b)))
+    assert found[0]["cause"] == "wall_penetration" and found[0]["worst"][0][0] == 0
+    assert "up to 0.0125 = 0.25 dx beyond its surface" in found[0]["text"]
+
+
+def test_scene_without_scales_is_refused(channel):
+    with pytest.raises(ValueError, match="scene.scales must be a model.Scales"):
+        failures.reference_energy(channel.replace(scales=None), channel.state)
