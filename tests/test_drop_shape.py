@@ -9,6 +9,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from rotated_scene import rotated
 from sphjax import drop_shape, theory
 from sphjax.scenes.wetting import sessile_drop
 
@@ -78,6 +79,7 @@ def test_contact_angle_simple_on_sheared_rows(theta):
     assert _measure(s, state)["contact_angle_simple"] == pytest.approx(theta, abs=1e-6)
 
 
+@pytest.mark.slow
 def test_contact_angle_is_differentiable():
     scene, _ = _cap_scene(60.0, 1 / 30)
     grad = jax.grad(lambda x: drop_shape.contact_angle(scene.state.replace(position=x), scene))(scene.state.position)
@@ -101,3 +103,41 @@ def test_drop_shape_handles_a_drop_across_the_periodic_boundary():
 def test_contact_angle_far_from_90(theta):
     scene, _ = _cap_scene(theta, 1 / 30, box_width=3.0, box_height=1.0)
     assert _measure(scene)["contact_angle"] == pytest.approx(theta, abs=2.0)
+
+
+# ----------------------------------------------------------------------------- any wall orientation
+
+
+@functools.lru_cache(maxsize=None)
+def _tilted_drop():
+    """A 60° cap (σ¹ʷ = 0.5, σ²ʷ = 1) on the floor of the channel and its measured shape."""
+    scene = sessile_drop(start="cap", dx=1 / 20, sigma_1w=0.5, sigma_2w=1.0)
+    return scene, _measure(scene)
+
+
+@pytest.mark.parametrize("alpha", [15.0, 30.0, 45.0, 180.0])
+def test_shape_observables_do_not_depend_on_the_wall_orientation(alpha):
+    scene, flat = _tilted_drop()
+    assert flat["contact_angle"] == pytest.approx(60.0, abs=3.0)  # it is a 60° cap
+    turned = _measure(rotated(scene, alpha))
+    for key in ("contact_angle", "contact_angle_simple", "drop_height", "base_width"):
+        assert turned[key] == pytest.approx(flat[key], abs=1e-9), key
+
+
+def test_the_drop_sits_on_the_plane_nearest_its_centroid():
+    scene, flat = _tilted_drop()
+    point, normal, tangent = (np.asarray(v) for v in drop_shape.wall_frame(scene.state, scene))
+    np.testing.assert_array_equal(normal, [0.0, 1.0])  # the floor, not the lid
+    np.testing.assert_array_equal(tangent, [1.0, 0.0])
+    # turned by 180° about the channel's middle, the drop hangs from the top plane (the old floor)
+    hanging = rotated(scene, 180.0, centre=(1.0, 0.5))
+    point, normal, _ = (np.asarray(v) for v in drop_shape.wall_frame(hanging.state, hanging))
+    np.testing.assert_allclose(normal, [0.0, -1.0], atol=1e-15)
+    np.testing.assert_allclose(point, [2.0, 1.0], atol=1e-15)
+    assert _measure(hanging)["drop_height"] == pytest.approx(flat["drop_height"], abs=1e-9)
+
+
+def test_drop_shape_needs_walls():
+    scene, _ = _tilted_drop()
+    with pytest.raises(ValueError, match="has no walls"):
+        drop_shape.drop_height(scene.state, scene.replace(walls=None))

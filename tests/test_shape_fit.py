@@ -5,6 +5,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from rotated_scene import rotated
 from sphjax import cli, drop_shape, shape_fit, theory
 from sphjax.scenes.wetting import spreading_drop
 from sphjax.simulate import Result
@@ -42,6 +43,17 @@ def test_fit_sees_what_the_circle_fit_misses():
     scene = _lattice_drop(10.0, 90.0, 20)
     assert float(drop_shape.contact_angle(scene.state, scene)) < 30.0
     assert shape_fit.young_laplace_angle(scene.state, scene)["angle"] == pytest.approx(90.0, abs=3.0)
+
+
+@pytest.mark.parametrize("alpha", [30.0, 45.0])
+def test_fit_does_not_depend_on_the_wall_orientation(alpha):
+    scene = _lattice_drop(10.0, 60.0, 20)
+    flat = shape_fit.young_laplace_angle(scene.state, scene)
+    turned = rotated(scene, alpha)
+    assert shape_fit.eotvos_number(turned) == pytest.approx(flat["eotvos"], rel=1e-12)
+    fit = shape_fit.young_laplace_angle(turned.state, turned)
+    assert fit["angle"] == pytest.approx(flat["angle"], abs=1e-6)
+    assert fit["rms_distance"] == pytest.approx(flat["rms_distance"], rel=1e-6)
 
 
 def test_fit_input_validation():
