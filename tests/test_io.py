@@ -1,5 +1,6 @@
 """HDF5 / XDMF output and reading back (sphjax.io), and the plotting helpers (sphjax.plotting)."""
-import warnings
+import dataclasses
+import json
 import xml.etree.ElementTree as ET
 
 import h5py
@@ -7,8 +8,11 @@ import numpy as np
 import pytest
 
 import sphjax
-from sphjax import io, plotting
-from sphjax.scenes import periodic_drop
+from sphjax import io, plotting, scenes
+from sphjax.io.files import dataclass_from_dict, to_json
+from sphjax.model import Model
+from sphjax.scenes import periodic_drop, sessile_drop, square_drop
+from sphjax.simulate import resume
 
 T_END = 0.02
 
@@ -45,15 +49,75 @@ def test_round_trip(result, h5file):
     np.testing.assert_array_equal(data["particles"]["mass"], np.asarray(result.scene.particles.mass))
 
 
+def _assert_same_arrays(a, b):
+    """Every field of two dataclasses of arrays (State, Particles, Params): same values and dtype."""
+    for field in dataclasses.fields(a):
+        x, y = np.asarray(getattr(a, field.name)), np.asarray(getattr(b, field.name))
+        assert x.dtype == y.dtype and x.shape == y.shape, field.name
+        np.testing.assert_array_equal(x, y, err_msg=field.name)
+
+
+def _assert_same_scene(scene, original):
+    for name in ("state", "particles", "params"):
+        _assert_same_arrays(getattr(scene, name), getattr(original, name))
+    assert scene.model == original.model and hash(scene.model) == hash(original.model)
+    assert scene.walls == original.walls and scene.scales == original.scales
+    assert scene.observables == original.observables
+
+
 def test_scene_from_file_reproduces_scene(result, h5file):
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        scene = io.scene_from_file(h5file)
-    assert scene.particles.n == result.scene.particles.n
-    assert scene.model == result.scene.model
-    for name in ("sigma", "rho0", "eta", "p0", "chi", "gravity", "dt"):
-        np.testing.assert_array_equal(np.asarray(getattr(scene.params, name)),
-                                      np.asarray(getattr(result.scene.params, name)))
+    scene = io.scene_from_file(h5file)
+    _assert_same_scene(scene, result.scene)
+    assert scene.walls is None and scene.info["name"] == "periodic_drop"
+
+
+def test_scene_from_file_of_a_wall_scene(tmp_path):
+    original = sessile_drop(dx=1 / 20, sigma_1w=0.5, sigma_2w=1.0)
+    io.ResultWriter(tmp_path / "sessile.h5", original).close()
+    scene = io.scene_from_file(tmp_path / "sessile.h5")
+    _assert_same_scene(scene, original)
+    assert len(scene.walls.planes) == 2 and scene.observables == ("contact_angle", "drop_height", "base_width")
+    assert scene.info["young_angle"] == pytest.approx(original.info["young_angle"])
+
+
+def test_scene_from_file_refuses_files_without_the_scene(result, tmp_path):
+    path = tmp_path / "old.h5"
+    io.write_result(path, result)
+    with h5py.File(path, "a") as f:
+        del f["scene/state"]  # as written before the scene was stored
+    with pytest.raises(ValueError, match="stores no scene arrays"):
+        io.scene_from_file(path)
+
+
+def test_model_round_trip_is_generic():
+    model = periodic_drop(dx=1 / 20).model
+    back = dataclass_from_dict(Model, json.loads(to_json(dataclasses.asdict(model))))
+    assert back == model and isinstance(back.domain.periodic, tuple)
+    with pytest.raises(ValueError, match=r"Model has no field\(s\) \['wall_colour'\]"):
+        dataclass_from_dict(Model, dict(dataclasses.asdict(model), wall_colour="red"))
+
+
+def test_resume_does_not_call_the_builder(tmp_path, monkeypatch):
+    """A resumed run takes its scene from the file: a builder default changed after the file was
+    written (here chi_factor, which changes χ) does not change it, bit for bit."""
+    scene = square_drop(dx=1 / 20)
+    t_end = 40 * float(scene.params.dt)
+    reference = sphjax.simulate(scene, t_end, n_records=4)
+    half = tmp_path / "half.h5"
+    sphjax.simulate(scene, t_end / 2, n_records=2, out=half)
+
+    def changed_default(**kwargs):
+        return square_drop(**{"chi_factor": 8.0, **kwargs})
+
+    monkeypatch.setitem(scenes.SCENES, "square-drop", changed_default)
+    monkeypatch.setattr(scenes, "square_drop", changed_default)
+    assert float(scenes.get("square_drop")(dx=1 / 20).params.chi) != float(scene.params.chi)
+    resumed = resume(half, t_end=t_end)
+    for field in ("position", "velocity", "acceleration", "density", "pressure", "time"):
+        np.testing.assert_array_equal(np.asarray(getattr(resumed.state, field)),
+                                      np.asarray(getattr(reference.state, field)), err_msg=field)
+    for key in reference.history:
+        np.testing.assert_array_equal(resumed.history[key], reference.history[key], err_msg=key)
 
 
 def test_last_state(result, h5file):

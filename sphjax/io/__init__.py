@@ -7,18 +7,22 @@ reader (`io.reader`); every public name is importable from ``sphjax.io``.
     w = ResultWriter("drop.h5", scene)        # or chunk by chunk, during a run
     w.append(history_row, state); ...; w.close()
     data = read_result("drop.h5")             # numpy arrays
-    scene = scene_from_file("drop.h5")        # rebuilt from the stored builder name + kwargs
+    scene = scene_from_file("drop.h5")        # the initial scene, from the file alone
     state = last_state("drop.h5")
 
 File layout::
 
-    /scene        attrs: name, kwargs (JSON), model (JSON), info (JSON), stats (JSON),
+    /scene        attrs: name, kwargs (JSON), model (JSON), walls (JSON: `geometry.Walls.as_dict`,
+                         null without walls), scales (JSON: `model.Scales.as_dict`), observables
+                         (JSON: the names of the shape observables), info (JSON: its JSON-able
+                         entries), stats (JSON),
                          sphjax_version, jax_version, versions (JSON: python, sphjax, jax,
                          jaxlib, jax_md, numpy, h5py), platform (JSON), seed (JSON null:
                          sphjax uses no random numbers), randomness, run (JSON: the plan of
                          `simulate`), status ("running", "finished", "failed", "interrupted"),
-                         failure (JSON, when failed);  datasets /scene/params/<field>
-    /particles    phase, mass, is_wall
+                         failure (JSON, when failed);  datasets /scene/params/<field> and
+                         /scene/state/<field>: the initial `Params` and `State`
+    /particles    every `Particles` field (phase, mass, is_wall, wall_ids, wall_mirror)
     /history      one resizable dataset per history key, one row per record
     /snapshots/000000 ...  position, velocity, acceleration, density, pressure, phase;
                   attrs time (and step, record when written by `simulate`)

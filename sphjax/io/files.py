@@ -1,5 +1,6 @@
 """What the writer and the reader of result files share: opening a file while another process
-may hold its HDF5 lock, the versions and platform stored with a run, and JSON text of metadata."""
+may hold its HDF5 lock, the versions and platform stored with a run, JSON text of metadata, and
+dataclasses (the `Model`) to and from JSON-ready dicts."""
 from __future__ import annotations
 
 import dataclasses
@@ -8,6 +9,7 @@ import json
 import platform
 import sys
 import time as _time
+import typing
 
 import h5py
 import jax
@@ -60,6 +62,38 @@ def to_json(obj) -> str:
     return json.dumps(obj, default=default)
 
 
-def model_dict(model) -> dict:
-    """The `Model` fields (domain included) as plain JSON-compatible values."""
-    return json.loads(to_json(dataclasses.asdict(model)))
+def is_jsonable(value) -> bool:
+    """Whether `to_json` stores ``value`` as data (numbers, strings, lists, dicts, numpy arrays)
+    rather than as the ``repr`` of an object (a function, a class instance)."""
+    def default(o):
+        if isinstance(o, (np.ndarray, np.generic, jax.Array)):
+            return np.asarray(o).tolist()
+        raise TypeError(type(o).__name__)
+    try:
+        json.dumps(value, default=default)
+    except (TypeError, ValueError):
+        return False
+    return True
+
+
+def dataclass_from_dict(cls, d: dict):
+    """Rebuild dataclass ``cls`` from ``dataclasses.asdict`` output read back from JSON: a field
+    whose type is a dataclass is rebuilt from its dict (the Model's Domain), JSON lists become
+    tuples (the fields of a hashable Model are). ValueError naming the keys that ``cls`` lacks."""
+    if not isinstance(d, dict):
+        raise ValueError(f"{cls.__name__}: expected a dict of its fields, got {type(d).__name__}")
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(d) - names)
+    if unknown:
+        raise ValueError(f"{cls.__name__} has no field(s) {unknown} (the file was written by a sphjax whose "
+                         f"{cls.__name__} had other fields); its fields: {sorted(names)}")
+    hints = typing.get_type_hints(cls)
+
+    def value(kind, v):
+        if dataclasses.is_dataclass(kind) and isinstance(v, dict):
+            return dataclass_from_dict(kind, v)
+        if isinstance(v, list):
+            return tuple(value(None, e) for e in v)
+        return v
+
+    return cls(**{name: value(hints.get(name), v) for name, v in d.items()})

@@ -1,17 +1,18 @@
 """Reading result files back: metadata, arrays, snapshots as `State`, the checkpoint, and the
-scene rebuilt from its builder's name and keyword arguments."""
+scene rebuilt from what the file stores (never from its builder, whose defaults may change)."""
 from __future__ import annotations
 
 import dataclasses
 import json
-import warnings
 
 import h5py
+import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..model import Scene, State
-from .files import STATE_FIELDS, model_dict, open_file
+from ..geometry import Walls
+from ..model import Model, Params, Particles, Scales, Scene, State
+from .files import STATE_FIELDS, dataclass_from_dict, open_file
 
 SNAPSHOT_FIELDS = ("position", "velocity", "density", "pressure")  # what every snapshot holds
 
@@ -25,7 +26,7 @@ def _scene_meta(f: h5py.File) -> dict:
     meta = {key: json.loads(a[key]) for key in ("kwargs", "model", "info", "stats")}
     meta.update(name=str(a["name"]), sphjax_version=str(a["sphjax_version"]),
                 jax_version=str(a["jax_version"]), params=_read_group(f["scene/params"]))
-    for key in ("versions", "platform", "seed", "run", "failure"):
+    for key in ("versions", "platform", "seed", "run", "failure", "walls", "scales", "observables"):
         if key in a:
             meta[key] = json.loads(a[key])
     meta["status"] = str(a.get("status", "finished"))
@@ -35,7 +36,8 @@ def _scene_meta(f: h5py.File) -> dict:
 
 def read_result_meta(path) -> dict:
     """Only the /scene metadata of a result file (no particle data is read): name, kwargs,
-    model, info, stats, params, versions, platform, seed, status, and run / failure if present."""
+    model, info, stats, params, versions, platform, seed, status, and run / failure / walls /
+    scales / observables if present."""
     with open_file(path, "r") as f:
         return _scene_meta(f)
 
@@ -53,21 +55,40 @@ def read_result(path) -> dict:
                 "history": _read_group(f["history"]), "snapshots": snapshots}
 
 
-def scene_from_file(path) -> Scene:
-    """Rebuild the scene of a result file with its builder: ``scenes.get(name)(**kwargs)``.
+def _arrays(cls, g: h5py.Group):
+    """The dataclass of arrays ``cls`` (State, Particles, Params) from the datasets of ``g``."""
+    data = _read_group(g)
+    missing = [f.name for f in dataclasses.fields(cls) if f.name not in data]
+    if missing:
+        raise ValueError(f"{g.file.filename}: {g.name} lacks the {cls.__name__} field(s) {missing}")
+    if not jax.config.read("jax_enable_x64") and any(np.asarray(v).dtype == np.float64 for v in data.values()):
+        raise ValueError(f"{g.file.filename}: the scene is float64, which needs JAX's 64-bit mode: call "
+                         f'jax.config.update("jax_enable_x64", True) or set JAX_ENABLE_X64=1 before reading it')
+    return cls(**{f.name: jnp.asarray(data[f.name]) for f in dataclasses.fields(cls)})
 
-    Warns if the rebuilt Model or Params differ from the stored ones (e.g. a newer sphjax
-    chooses scales differently), since the run would then not be reproduced exactly.
+
+def scene_from_file(path) -> Scene:
+    """The initial `Scene` of a result file, from the file alone: the State, Particles and Params
+    arrays as stored, the Model (`io.files.dataclass_from_dict`), walls (`geometry.Walls.from_dict`),
+    scales (`Scales.from_dict`), the observables' names and the JSON-able ``info``. The builder is
+    not called, so a default changed since the file was written cannot change a resumed run.
+
+    ValueError for files written before the scene was stored (they hold no /scene/state; rebuild
+    such a scene with ``scenes.get(meta["name"])(**meta["kwargs"])`` from `read_result_meta`).
     """
-    from .. import scenes
-    meta = read_result_meta(path)
-    scene = scenes.get(meta["name"])(**meta["kwargs"])
-    if model_dict(scene.model) != meta["model"]:
-        warnings.warn(f"{path}: the rebuilt Model differs from the stored one", stacklevel=2)
-    for name, stored in meta["params"].items():
-        if not np.allclose(np.asarray(getattr(scene.params, name)), stored, rtol=1e-12, atol=0):
-            warnings.warn(f"{path}: the rebuilt Params.{name} differs from the stored one", stacklevel=2)
-    return scene
+    with open_file(path, "r") as f:
+        if "state" not in f["scene"]:
+            raise ValueError(f"{path} stores no scene arrays (/scene/state): it was written by an older sphjax; "
+                             f"rebuild its scene with sphjax.scenes.get(name)(**kwargs) from io.read_result_meta")
+        state = _arrays(State, f["scene/state"])
+        particles = _arrays(Particles, f["particles"])
+        params = _arrays(Params, f["scene/params"])
+        meta = _scene_meta(f)
+    walls, scales = meta.get("walls"), meta.get("scales")
+    return Scene(state=state, particles=particles, params=params, model=dataclass_from_dict(Model, meta["model"]),
+                 info=meta["info"], walls=None if walls is None else Walls.from_dict(walls),
+                 scales=None if scales is None else Scales.from_dict(scales),
+                 observables=tuple(meta.get("observables", ())))
 
 
 def last_state(path) -> State:

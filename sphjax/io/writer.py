@@ -10,24 +10,35 @@ import jax
 import numpy as np
 
 from .. import xdmf
-from ..model import Params, Scene, State
-from .files import STATE_FIELDS, open_file, platform_info, to_json, versions
+from ..model import Scene, State
+from .files import STATE_FIELDS, is_jsonable, open_file, platform_info, to_json, versions
 
 RANDOMNESS = "none: sphjax uses no random numbers (lattice starts, deterministic steps), so no seed"
 
 
 def _info_json(info: dict) -> str:
-    """The JSON-friendly part of a scene's ``info`` (callables such as observables are dropped)."""
-    return to_json({k: v for k, v in info.items() if not callable(v) and k != "observables"})
+    """The JSON-able part of a scene's ``info`` (entries holding functions or objects are left out)."""
+    return to_json({k: v for k, v in info.items() if is_jsonable(v)})
+
+
+def _write_arrays(g: h5py.Group, obj):
+    """One dataset per field of the dataclass of arrays ``obj`` (a State, Particles or Params)."""
+    for field in dataclasses.fields(obj):
+        g.create_dataset(field.name, data=np.asarray(getattr(obj, field.name)))
 
 
 def _write_scene(f: h5py.File, scene: Scene):
-    """The /scene group (metadata, Params) and the /particles group."""
+    """The /scene group (metadata; what `scene_from_file` rebuilds the scene from: the initial
+    State and the Params as datasets, the Model, walls, scales and observables as JSON) and the
+    /particles group (every `Particles` field)."""
     import sphjax
     g = f.create_group("scene")
-    g.attrs["name"] = scene.info.get("name", "scene")
+    g.attrs["name"] = scene.name
     g.attrs["kwargs"] = to_json(scene.info.get("kwargs", {}))
     g.attrs["model"] = to_json(dataclasses.asdict(scene.model))
+    g.attrs["walls"] = to_json(None if scene.walls is None else scene.walls.as_dict())
+    g.attrs["scales"] = to_json(None if scene.scales is None else scene.scales.as_dict())
+    g.attrs["observables"] = to_json(list(scene.observables))
     g.attrs["info"] = _info_json(scene.info)
     g.attrs["stats"] = "{}"
     g.attrs["sphjax_version"] = sphjax.__version__
@@ -37,12 +48,9 @@ def _write_scene(f: h5py.File, scene: Scene):
     g.attrs["seed"] = "null"
     g.attrs["randomness"] = RANDOMNESS
     g.attrs["status"] = "finished"
-    p = g.create_group("params")
-    for field in dataclasses.fields(Params):
-        p.create_dataset(field.name, data=np.asarray(getattr(scene.params, field.name)))
-    parts = f.create_group("particles")
-    for name in ("phase", "mass", "is_wall"):
-        parts.create_dataset(name, data=np.asarray(getattr(scene.particles, name)))
+    _write_arrays(g.create_group("params"), scene.params)
+    _write_arrays(g.create_group("state"), scene.state)
+    _write_arrays(f.create_group("particles"), scene.particles)
 
 
 class ResultWriter:
