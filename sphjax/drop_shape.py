@@ -163,12 +163,11 @@ def interface_points(state: State, scene: Scene, reach: float = 1.5, k: int = 12
         w_ij = (1 − (r_ij/r_c)²)²  for r_ij < r_c = ``reach``·dx, else 0
              × S((z_ij − 3h)/dx),   S = smoothstep (0 below 3h, 1 above 3h + dx)
 
-    (z_ij the midpoint's height above the wall)
-    so pairs across the interface (r ≈ dx, √2 dx on a lattice) count and points within 3h of
-    the wall are faded out smoothly (the fit stays differentiable). Both factors are smooth in
-    the positions; the choice of the k nearest is not differentiated (k = 12 covers every
-    neighbour within 1.5 dx of a lattice-like arrangement). Points are unwrapped around the
-    drop centroid on periodic axes (they may lie outside the box).
+    with z_ij the midpoint's height above the wall, so that pairs across the interface (r ≈ dx,
+    √2 dx on a lattice) count and points within 3h of the wall are faded out smoothly (the fit
+    stays differentiable). Both factors are smooth in the positions; the choice of the k nearest
+    is not differentiated (k = 12 covers every neighbour within 1.5 dx of a lattice-like
+    arrangement). Points are unwrapped around the drop centroid on periodic axes.
     """
     m = scene.model
     dx, h = m.dx, m.h

@@ -28,7 +28,8 @@ import numpy as np
 @dataclasses.dataclass(frozen=True)
 class Plane:
     """The solid half-space ``{x : (x − point)·normal < 0}``; ``normal`` is the unit normal from
-    the wall into the fluid (it is normalised here). φ(x) = −(x − point)·normal."""
+    the wall into the fluid (it is normalised here, unless its length is 1 to within rounding,
+    so that a stored plane reads back bit for bit). φ(x) = −(x − point)·normal."""
 
     point: tuple[float, ...]
     normal: tuple[float, ...]
@@ -42,7 +43,9 @@ class Plane:
         if not (math.isfinite(length) and length > 0) or not all(math.isfinite(v) for v in point):
             raise ValueError(f"Plane: point must be finite and normal finite and nonzero, got {point}, {self.normal}")
         object.__setattr__(self, "point", point)
-        object.__setattr__(self, "normal", tuple(float(v) for v in normal / length))
+        if abs(length - 1.0) > 2.0 * np.finfo(float).eps:
+            normal = normal / length
+        object.__setattr__(self, "normal", tuple(float(v) for v in normal))
 
     @property
     def dim(self) -> int:

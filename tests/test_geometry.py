@@ -59,6 +59,14 @@ def test_walls_round_trip_through_json_and_are_static():
     np.testing.assert_allclose(f(jnp.zeros((1, 2)), back), f(jnp.zeros((1, 2)), walls))
 
 
+def test_stored_planes_read_back_bit_for_bit():
+    """A normal normalised once is kept as it is (normalising it again changes its last bits for
+    about a third of all directions, and the mirror points and a resumed run with them)."""
+    angles = np.random.default_rng(0).uniform(0.0, 360.0, 200)
+    walls = Walls(tuple(Plane((0.1, 0.2), (math.cos(math.radians(a)), math.sin(math.radians(a)))) for a in angles))
+    assert Walls.from_dict(json.loads(json.dumps(walls.as_dict()))).planes == walls.planes
+
+
 def test_invalid_geometry_is_refused():
     with pytest.raises(ValueError, match="normal must have 2 components"):
         Plane((0.0, 0.0), (1.0, 0.0, 0.0))
