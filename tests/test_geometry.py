@@ -62,8 +62,8 @@ def test_walls_round_trip_through_json_and_are_static():
 def test_stored_planes_read_back_bit_for_bit():
     """A normal normalised once is kept as it is (normalising it again changes its last bits for
     about a third of all directions, and the mirror points and a resumed run with them)."""
-    angles = np.random.default_rng(0).uniform(0.0, 360.0, 200)
-    walls = Walls(tuple(Plane((0.1, 0.2), (math.cos(math.radians(a)), math.sin(math.radians(a)))) for a in angles))
+    normals = np.random.default_rng(0).normal(size=(200, 2))  # of any length: normalised once by Plane
+    walls = Walls(tuple(Plane((0.1, 0.2), tuple(v)) for v in normals))
     assert Walls.from_dict(json.loads(json.dumps(walls.as_dict()))).planes == walls.planes
 
 
