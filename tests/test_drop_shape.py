@@ -44,7 +44,7 @@ def _cap_measurements(theta, inv_dx):
 
 
 @pytest.mark.parametrize("theta", [60.0, 90.0, 120.0])
-@pytest.mark.parametrize("inv_dx", [30, 60])
+@pytest.mark.parametrize("inv_dx", [30, pytest.param(60, marks=pytest.mark.slow)])
 def test_cap_shape_observables(theta, inv_dx):
     got, cap = _cap_measurements(theta, inv_dx)
     dx = 1.0 / inv_dx
@@ -54,12 +54,14 @@ def test_cap_shape_observables(theta, inv_dx):
     assert got["base_width"] == pytest.approx(cap["base"], abs=dx)
 
 
+@pytest.mark.slow
 def test_contact_angle_error_shrinks_with_dx():
     err = {n: max(abs(_cap_measurements(t, n)[0]["contact_angle"] - t) for t in (60.0, 90.0, 120.0))
            for n in (30, 60)}
     assert err[60] < err[30]
 
 
+@pytest.mark.slow
 def test_contact_angle_simple_on_lattice_caps_has_the_right_side_of_90():
     # On a lattice the outermost x of two rows differ by whole dx: a crude estimate.
     assert _cap_measurements(60.0, 60)[0]["contact_angle_simple"] < 90.0
@@ -115,7 +117,8 @@ def _tilted_drop():
     return scene, _measure(scene)
 
 
-@pytest.mark.parametrize("alpha", [15.0, 30.0, 45.0, 180.0])
+@pytest.mark.parametrize("alpha", [pytest.param(15.0, marks=pytest.mark.slow), 30.0,
+                                   pytest.param(45.0, marks=pytest.mark.slow), 180.0])
 def test_shape_observables_do_not_depend_on_the_wall_orientation(alpha):
     scene, flat = _tilted_drop()
     assert flat["contact_angle"] == pytest.approx(60.0, abs=3.0)  # it is a 60° cap

@@ -86,6 +86,7 @@ def test_large_dt_kinetic_energy_blow_up(unstable):
     assert float(e.result.state.time) < e.time
 
 
+@pytest.mark.slow
 def test_check_false_runs_through(unstable):
     result = sphjax.simulate(unstable, 3 * float(unstable.params.dt), check=False)
     assert result.stats["steps"] == 3

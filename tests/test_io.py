@@ -97,6 +97,7 @@ def test_model_round_trip_is_generic():
         dataclass_from_dict(Model, dict(dataclasses.asdict(model), wall_colour="red"))
 
 
+@pytest.mark.slow
 def test_resume_does_not_call_the_builder(tmp_path, monkeypatch):
     """A resumed run takes its scene from the file: a builder default changed after the file was
     written (here chi_factor, which changes χ) does not change it, bit for bit."""

@@ -28,7 +28,8 @@ def _lattice_drop(eotvos, theta, inv_dx):
     return base.replace(particles=base.particles.replace(phase=jnp.asarray(phase)))
 
 
-@pytest.mark.parametrize("theta", [60.0, 90.0, 120.0])
+@pytest.mark.parametrize("theta", [pytest.param(60.0, marks=pytest.mark.slow), 90.0,
+                                   pytest.param(120.0, marks=pytest.mark.slow)])
 @pytest.mark.parametrize("eotvos, tol", [(1.0, 1.0), (10.0, 3.0)])
 def test_fit_recovers_the_angle_of_a_lattice_drop_under_gravity(eotvos, tol, theta):
     scene = _lattice_drop(eotvos, theta, 20)
@@ -45,9 +46,9 @@ def test_fit_sees_what_the_circle_fit_misses():
     assert shape_fit.young_laplace_angle(scene.state, scene)["angle"] == pytest.approx(90.0, abs=3.0)
 
 
-@pytest.mark.parametrize("alpha", [30.0, 45.0])
+@pytest.mark.parametrize("alpha", [30.0, pytest.param(45.0, marks=pytest.mark.slow)])
 def test_fit_does_not_depend_on_the_wall_orientation(alpha):
-    scene = _lattice_drop(10.0, 60.0, 20)
+    scene = _lattice_drop(10.0, 90.0, 20)
     flat = shape_fit.young_laplace_angle(scene.state, scene)
     turned = rotated(scene, alpha)
     assert shape_fit.eotvos_number(turned) == pytest.approx(flat["eotvos"], rel=1e-12)
