@@ -1,20 +1,21 @@
 """sphjax: differentiable multi-phase SPH for surface tension and contact lines (JAX).
 
+    import jax
+    jax.config.update("jax_enable_x64", True)  # the scenes are float64 unless dtype="float32"
     import sphjax
     scene = sphjax.scenes.periodic_drop(radius=0.25, dx=1/40)
     result = sphjax.simulate(scene, t_end=1.0)
+
+Importing sphjax changes no JAX setting: float64 scenes need 64-bit mode, which the user
+switches on (above, or JAX_ENABLE_X64=1); building one without it raises a ValueError.
 """
-import jax
-
-jax.config.update("jax_enable_x64", True)  # float64 available; each scene picks its dtype
-
-from . import failures, io, observables, scenes, theory  # noqa: E402
-from .batch import sweep  # noqa: E402
-from .model import Domain, Model, Params, Particles, Scene, State  # noqa: E402
-from .calibration import calibrate  # noqa: E402
-from .linear_stability import linear_modes  # noqa: E402
-from .sensitivity import sensitivity  # noqa: E402
-from .simulate import Result, SimulationError, resume, simulate  # noqa: E402
+from . import failures, io, observables, scenes, theory
+from .batch import sweep
+from .model import Domain, Model, Params, Particles, Scene, State
+from .calibration import calibrate
+from .linear_stability import linear_modes
+from .sensitivity import sensitivity
+from .simulate import Result, SimulationError, resume, simulate
 
 __version__ = "0.1.0"
 __all__ = ["Domain", "Model", "Params", "Particles", "Scene", "State", "Result", "SimulationError",

@@ -242,36 +242,40 @@ def summary_lines(result) -> list[str]:
 # ----------------------------------------------------------------------------- commands
 
 
-def _builder_parameters(builder) -> str:
-    """``a, b, c`` from the builder's own unknown-parameter error, or '' if it gives none."""
-    try:
-        builder(_sphjax_cli_probe_=None)
-    except (ValueError, TypeError) as e:
-        _, sep, allowed = str(e).partition("Allowed: ")
-        return allowed.strip() if sep else ""
-    return ""
+def builder_parameters(builder) -> str:
+    """``name=default, ...`` of a scene builder, from its signature."""
+    return ", ".join(f"{name}={p.default!r}" for name, p in inspect.signature(builder).parameters.items())
 
 
 def cmd_scenes(args) -> int:
-    """Print each scene, its docstring (parameters and defaults) and its parameter names."""
+    """Print each scene, its docstring and its parameters with their defaults."""
     from . import scenes
     for name, builder in scenes.SCENES.items():
         print(name)
         doc = inspect.getdoc(builder) or "(no description)"
         print("\n".join("    " + line if line else "" for line in doc.splitlines()))
-        params = _builder_parameters(builder)
-        if params:
-            print(f"    parameters: {params}")
+        print(f"    parameters: {builder_parameters(builder)}")
         print()
     return 0
 
 
 def _build(name: str, settings: list[str]):
     """Build scene ``name`` with ``--set`` values; any builder complaint is a `UsageError`."""
+    import difflib
     from . import scenes
     kwargs = parse_settings(settings)
     try:
-        return scenes.get(name)(**kwargs)
+        builder = scenes.get(name)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+    names = list(inspect.signature(builder).parameters)
+    for key in kwargs:
+        if key not in names:
+            close = difflib.get_close_matches(key, names, n=1)
+            hint = f"; did you mean '{close[0]}'?" if close else ""
+            raise UsageError(f"scene '{name}' has no parameter '{key}'{hint} (see `sphjax scenes`)")
+    try:
+        return builder(**kwargs)
     except ValueError as e:
         raise UsageError(str(e)) from None
     except TypeError as e:
@@ -379,7 +383,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    """Entry point of ``sphjax``; returns the exit status (usage errors exit with 2)."""
+    """Entry point of ``sphjax``; returns the exit status (usage errors exit with 2). The command
+    switches on JAX's 64-bit mode, which the scenes' default dtype float64 needs."""
+    import jax
+    jax.config.update("jax_enable_x64", True)
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

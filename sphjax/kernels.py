@@ -9,18 +9,17 @@
     W(r, h) = α_d w(r/h),   dW/dr = (α_d / h) w'(r/h)
 
 with the exact normalisation ∫ W dV = 1: α_1 = 1/(120 h), α_2 = 7/(478 π h²),
-α_3 = 1/(120 π h³) (METHOD.md §1; the often-quoted 3/(359 π h³) is 0.28 % too large).
+α_3 = 1/(120 π h³) (docs/method.md §1; the often-quoted 3/(359 π h³) is 0.28 % too large).
 
 **Wendland C4** (Wendland 1995; Dehnen & Aly 2012), with support R = 3h and s = r/R:
 
     W(r, h) = β_d (1 − s)⁶ (1 + 6 s + 35 s²/3)      0 <= s < 1 ,     β_2 = 9/(π R²), β_3 = 495/(32 π R³)
     F(r) = (1/r) dW/dr = −(56/3) (β_d/R²) (1 − s)⁵ (1 + 5 s)
 
-(positive definite in 2-D and 3-D, so its density sum has no pairing instability). Which one a
-scene needs: the square lattice under the background pressure is a saddle for both (growth
-0.82 and 1.92 at Δx = 1/20); the hexagonal lattice is unstable with the quintic spline (0.026)
-and stable with C4 (|s| ~ 10⁻⁶). A drop cut from the hexagonal lattice with C4 comes to rest
-(experiments/README.md, "Wendland C4 on the hexagonal lattice").
+(positive definite in 2-D and 3-D, so its density sum has no pairing instability). When to
+choose it: on the hexagonal lattice (`lattice="hexagonal"`), which is unstable with the quintic
+spline under the background pressure and stable with C4; on the square lattice both kernels
+have the same saddle (experiments/README.md, "Wendland C4 on the hexagonal lattice").
 """
 from __future__ import annotations
 

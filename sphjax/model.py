@@ -23,11 +23,9 @@ import numpy as np
 
 from .kernels import KERNELS
 
-CONTACT_LINE_TREATMENTS = ("none", "image", "smooth_image")
-WALL_STRESS_VARIANTS = ("0", "A", "B", "C", "S")
-WALL_PRESSURE_RULES = ("traction", "adami")
-WALL_AVERAGES = ("shepard", "mirror")
+CONTACT_LINE_TREATMENTS = ("original", "image", "smooth_image")
 DTYPES = ("float32", "float64")
+TAIT_GAMMA = 7.0  # γ of the Tait equation of state p = p0 [(ρ/ρ0)^γ − 1] + χ (docs/method.md §3)
 
 
 def _pytree(cls):
@@ -64,7 +62,7 @@ class Particles:
     is fixed at trace time, so wall-only terms work on N_w rows instead of N), and
     ``wall_mirror`` ``[N_w, d]``, the vector 2 d_w n_w from each wall particle to its mirror
     point in the fluid (d_w its depth below the wall surface, n_w the normal into the fluid),
-    which ``Model.wall_average = "mirror"`` needs; shape ``[N_w, 0]`` where the builder does not
+    which the mirror-point averages of ``contact_line="smooth_image"`` need; shape ``[N_w, 0]`` where the builder does not
     know the wall's surface. Build with `Particles.of`, which derives ``wall_ids`` from ``is_wall``."""
 
     phase: jax.Array
@@ -171,47 +169,49 @@ class Domain:
 
 @dataclasses.dataclass(frozen=True)
 class Model:
-    """Static choices; hashable, used as a `jit` static argument.
+    """Static choices; hashable, used as a `jit` static argument. A scene's Model holds only the
+    switches that change its compiled step: without walls ``contact_line`` and ``no_slip`` are None.
 
-    dim            spatial dimension (2 or 3).
+    dim            spatial dimension (1, 2 or 3).
     n_phases       number of fluid phases P.
-    dx, h          initial spacing and smoothing length (cutoff 3h).
-    kernel         "quintic" (the spline, default) or "wendland_c4" (`kernels`), both of support 3h.
+    dx, h          initial spacing and smoothing length (cutoff 3h), in length units.
     domain         the `Domain`.
-    walls          wall particles exist (wall BC, wall phase in the σ matrix).
+    walls          wall particles exist (wall boundary condition, wall phase in the σ matrix).
     gravity        a body-force term exists.
     surface_tension  the CSS surface stress exists.
-    contact_line   "none" (Hu & Adams 2006), "image" (Adami, Hu & Adams: each wall particle
-                   takes the phase of its nearest fluid particle) or "smooth_image" (each wall
-                   particle takes the kernel-weighted mean colour of its fluid neighbours,
-                   `contact_line.smooth_image_colour`: continuous in the particle positions).
-    wall_stress    "0", "A", "B", "C" or "S": which surface stress wall particles carry
-                   (METHOD.md §7.2 for 0/A/B; "C" = B with the wall's fluid–wall tension
-                   that of its image phase, `contact_line.stress_coefficients`; "S" = the
-                   fluid's surface stress mirrored in the wall, `walls.mirrored_wall_stress`,
-                   with the whole fluid–wall stress on the fluid side). "S" is the default:
-                   its equilibrium angles match Young's law (within 2° at Δx = 1/20 in long
-                   runs; C, the paper's continuation of the stress into the wall, is 8° short
-                   at 120°). The evidence is in experiments/README.md.
-    wall_average   "shepard" (default here; Adami's extrapolation) or "mirror": where the wall
-                   particles' pressure, ghost velocity, mirrored stress and smooth image colour
-                   are averaged from, the fluid around the wall particle itself or around its
-                   mirror point (`walls.wall_neighbours`; needs ``particles.wall_mirror``, which
-                   the channel builders supply and `scenes.base.wall_mirror_from_distance` gives
-                   for any wall from its signed distance; `sessile_drop`'s default). With S, "mirror"
-                   keeps the 90° contact line 1.1·10³× quieter than the original method at
-                   Δx = 1/20 (Shepard: 6×) at the same cost; only 64× at 1/30 (t ∈ [30, 40])
-                   and 30× at 1/40 (t ∈ [12, 16]), where bursts recur, as quiet as a free drop
-                   with no wall: modes the start's symmetry forbids grow there from round-off
-                   (experiments/README.md, "Where the bursts come from").
-    wall_pressure  "traction" (default): Adami's extrapolated wall pressure corrected so that the
-                   normal traction −p + Π_nn is continuous across the wall when there is a
-                   surface stress (`walls.traction_wall_pressure`); "adami": eq. 27 as published
-                   (the wall tensions then act ≈ 1.2× too strongly, experiments/README.md).
-                   No effect without walls or without surface tension.
-    no_slip        no-slip (True) or free-slip (False) walls.
-    dtype          "float32" or "float64".
+    contact_line   the wall treatment, one of `CONTACT_LINE_TREATMENTS` (None without walls).
+                   Each name fixes the whole treatment (docs/method.md §6–7):
+
+                   "original"      Hu & Adams (2006): the wall is a phase of fixed colour; wall
+                                   particles carry the fluid–wall stresses Σ_l σ^{wl} S(∇C^l) of
+                                   the fluid they see, and no fluid–fluid colour. Wall fields are
+                                   Shepard averages around each wall particle. For comparing with
+                                   the method the paper improves on.
+                   "image"         the paper's image phase (Adami, Hu & Adams): each wall particle
+                                   takes the phase of its nearest fluid particle, which continues
+                                   the fluid–fluid interface and its stress into the wall; its
+                                   fluid–wall tension is that of its image phase (so a common
+                                   shift of both wall tensions does not act on the contact line).
+                                   Shepard averages. For reproducing the paper.
+                   "smooth_image"  recommended: the wall particles' colour is the mean colour
+                                   around their mirror points (continuous in the particle
+                                   positions: least pinning, usable derivatives); they carry the
+                                   fluid's whole surface stress mirrored in the wall surface
+                                   (`walls.mirrored_wall_stress`), the fluid side the whole
+                                   fluid–wall stress; all wall fields (pressure, ghost velocity,
+                                   stress, colour) are averaged around the mirror points
+                                   (`walls.wall_neighbours`; needs ``particles.wall_mirror``).
+
+                   With surface tension every treatment corrects the wall pressure so that the
+                   normal traction −p + Π_nn is continuous (`walls.traction_wall_pressure`).
+                   experiments/README.md compares them.
+    no_slip        no-slip (True) or free-slip (False) walls (None without walls).
+    dtype          "float32" or "float64" (float64 needs ``jax_enable_x64``).
     skin           neighbour-list skin (dr_threshold) in units of dx.
+    kernel         "quintic" (the spline, default) or "wendland_c4" (`kernels`), both of support
+                   3h; every kernel-weighted sum uses it, the mirror-point averages included.
+
+    ``gamma`` is the Tait exponent `TAIT_GAMMA`, a constant, not a choice.
     """
 
     dim: int
@@ -222,14 +222,10 @@ class Model:
     walls: bool = False
     gravity: bool = False
     surface_tension: bool = True
-    contact_line: str = "none"
-    wall_stress: str = "S"
-    wall_pressure: str = "traction"
-    wall_average: str = "shepard"
-    no_slip: bool = True
+    contact_line: str | None = None
+    no_slip: bool | None = None
     dtype: str = "float64"
     skin: float = 0.5
-    gamma: float = 7.0
     kernel: str = "quintic"
 
     def __post_init__(self):
@@ -237,14 +233,15 @@ class Model:
             raise ValueError(f"dim must be 1, 2 or 3, got {self.dim}")
         if self.dim != self.domain.dim:
             raise ValueError(f"dim={self.dim} but the domain has {self.domain.dim} axes")
-        if self.contact_line not in CONTACT_LINE_TREATMENTS:
-            raise ValueError(f"contact_line must be one of {CONTACT_LINE_TREATMENTS}, got {self.contact_line!r}")
-        if self.wall_stress not in WALL_STRESS_VARIANTS:
-            raise ValueError(f"wall_stress must be one of {WALL_STRESS_VARIANTS}, got {self.wall_stress!r}")
-        if self.wall_pressure not in WALL_PRESSURE_RULES:
-            raise ValueError(f"wall_pressure must be one of {WALL_PRESSURE_RULES}, got {self.wall_pressure!r}")
-        if self.wall_average not in WALL_AVERAGES:
-            raise ValueError(f"wall_average must be one of {WALL_AVERAGES}, got {self.wall_average!r}")
+        if self.walls:
+            if self.contact_line not in CONTACT_LINE_TREATMENTS:
+                raise ValueError(f"contact_line must be one of {CONTACT_LINE_TREATMENTS} for a scene with walls, "
+                                 f"got {self.contact_line!r}")
+            if not isinstance(self.no_slip, (bool, np.bool_)):
+                raise ValueError(f"no_slip must be True or False for a scene with walls, got {self.no_slip!r}")
+        elif self.contact_line is not None or self.no_slip is not None:
+            raise ValueError(f"contact_line and no_slip are wall options: None without walls, got "
+                             f"contact_line={self.contact_line!r}, no_slip={self.no_slip!r}")
         if self.dtype not in DTYPES:
             raise ValueError(f"dtype must be one of {DTYPES}, got {self.dtype!r}")
         if self.kernel not in KERNELS:
@@ -253,8 +250,6 @@ class Model:
             raise ValueError("kernel='wendland_c4' needs dim 2 or 3 (its 1-D form is another function)")
         if not self.dx > 0 or not self.h > 0:
             raise ValueError(f"dx and h must be > 0, got dx={self.dx}, h={self.h}")
-        if self.contact_line != "none" and not self.walls:
-            raise ValueError(f"contact_line={self.contact_line!r} needs walls")
 
     @property
     def cutoff(self) -> float:
@@ -264,8 +259,63 @@ class Model:
     def float_dtype(self):
         return jnp.float64 if self.dtype == "float64" else jnp.float32
 
+    @property
+    def gamma(self) -> float:
+        """The Tait exponent γ (`TAIT_GAMMA`)."""
+        return TAIT_GAMMA
+
+    @property
+    def mirror_average(self) -> bool:
+        """The wall fields are averaged around the mirror points (contact_line "smooth_image")."""
+        return self.contact_line == "smooth_image"
+
     def replace(self, **kw) -> "Model":
         return dataclasses.replace(self, **kw)
+
+    def to_dict(self) -> dict:
+        """The fields as plain values (the domain as a dict of lists), for a file."""
+        d = dataclasses.asdict(self)
+        d["domain"] = {k: list(v) for k, v in d["domain"].items()}
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Model":
+        """Inverse of `to_dict`. A dict written before the wall treatments were named (with
+        ``wall_stress``, ``wall_pressure``, ``wall_average``, ``gamma`` and contact_line "none")
+        is read if its configuration is one of today's treatments, else ValueError naming it."""
+        d = dict(d)
+        domain = d.pop("domain")
+        if not isinstance(domain, Domain):
+            domain = Domain(**{k: tuple(v) for k, v in domain.items()})
+        legacy = {k: d.pop(k) for k in ("wall_stress", "wall_pressure", "wall_average", "gamma") if k in d}
+        if legacy or d.get("contact_line") == "none":
+            d.update(_treatment_of_legacy(d, legacy))
+        return cls(domain=domain, **d)
+
+
+# the configurations of the former switches that today's treatments are (wall stress "B" and "C"
+# are "A" without an image phase; the paper's image method at σ¹ʷ = σ²ʷ = 0 is B or C alike)
+_LEGACY_TREATMENTS = {("none", "A", "shepard"): "original", ("none", "B", "shepard"): "original",
+                      ("none", "C", "shepard"): "original", ("image", "C", "shepard"): "image",
+                      ("smooth_image", "S", "mirror"): "smooth_image"}
+
+
+def _treatment_of_legacy(d: dict, legacy: dict) -> dict:
+    """contact_line and no_slip of a Model dict with the former switches (`Model.from_dict`)."""
+    if legacy.get("gamma", TAIT_GAMMA) != TAIT_GAMMA:
+        raise ValueError(f"model: gamma={legacy['gamma']} is not the Tait exponent {TAIT_GAMMA} sphjax uses")
+    if not d.get("walls"):
+        return {"contact_line": None, "no_slip": None}
+    key = (d.get("contact_line"), legacy.get("wall_stress", "S"), legacy.get("wall_average", "shepard"))
+    rule = legacy.get("wall_pressure", "traction")
+    treatment = _LEGACY_TREATMENTS.get(key) if rule == "traction" or not d.get("surface_tension") else None
+    if treatment is None and not d.get("surface_tension"):  # no stress: only the wall average counts
+        treatment = "smooth_image" if key[2] == "mirror" else "original"
+    if treatment is None:
+        raise ValueError(f"model: contact_line={key[0]!r} with wall_stress={key[1]!r}, wall_average={key[2]!r}, "
+                         f"wall_pressure={rule!r} is no longer a wall treatment; today's are "
+                         f"{CONTACT_LINE_TREATMENTS} (sphjax.model.Model)")
+    return {"contact_line": treatment}
 
 
 @dataclasses.dataclass(frozen=True)

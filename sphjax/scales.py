@@ -1,5 +1,5 @@
 """Choosing the sound speed, the reference pressure and the background pressure from a scene's
-scales (METHOD.md §3). All are host-side float computations done once, when a scene is built.
+scales (docs/method.md §3). All are host-side float computations done once, when a scene is built.
 
 Sound speed of phase k, with the admissible relative density variation δ (default 0.01):
 
@@ -13,15 +13,15 @@ share a pressure; each phase then has sound speed (γ p0/ρ_k)^(1/2) ≥ c_k.
 
 Background pressure: χ = χ_factor · 0.23 σ/Δx · (h/Δx)⁻¹ + σ/L + ρ_max |g| H, with χ_factor = 4
 by default — four times the flat-interface dip, the capillary pressure and the hydrostatic head.
-Twice the dip keeps p > 0 in a free drop, but the dip at a contact line is ~2.1× the flat one
-(experiments/README_stability.md), and at χ_factor = 2 the particles at the interface rearrange
-in bursts: a free drop at Δx = 1/20 and t ∈ [5, 10] keeps a kinetic energy of 2.5e-5, against
-3e-7 at χ_factor = 4 (5e-7 at 8, 6e-7 at 16), and a sessile drop with the image condition 1e-6–1e-5
-against 4e-8 (experiments/README.md, "Background pressure").
+Twice the dip keeps p > 0 in a free drop, but the dip at a contact line is about twice the flat
+one, and with less margin the particles at the interface rearrange in bursts
+(experiments/README.md, "Background pressure").
 """
 from __future__ import annotations
 
 import math
+
+from .model import TAIT_GAMMA
 
 INTERFACE_DIP = 0.23  # (1 − 1/d) |∇C| Δx on the first row of a flat 2-D interface, h = Δx
 
@@ -38,9 +38,14 @@ def sound_speeds(rho0, eta, sigma: float, h: float, length: float, u_max: float 
     return speeds
 
 
-def reference_pressure(rho0, speeds, gamma: float = 7.0) -> float:
-    """p0 = max_k ρ_k c_k²/γ."""
-    return max(rho * c**2 / gamma for rho, c in zip(rho0, speeds))
+def reference_pressure(rho0, speeds) -> float:
+    """p0 = max_k ρ_k c_k²/γ, γ = `model.TAIT_GAMMA`."""
+    return max(rho * c**2 / TAIT_GAMMA for rho, c in zip(rho0, speeds))
+
+
+def sound_speed(p0: float, rho_min: float) -> float:
+    """The largest sound speed of the phases, c = (γ p0/ρ_min)^(1/2)."""
+    return math.sqrt(TAIT_GAMMA * p0 / rho_min)
 
 
 def background_pressure(sigma: float, dx: float, length: float, rho_max: float = 1.0,

@@ -1,6 +1,6 @@
 """Input validation: clear errors that name the parameter and the allowed range.
 
-Scene builders check their keywords (`scenes.base.check_kwargs`, `require_positive`) and
+Scene builders check their keywords (`scenes.base.require_positive`, `require_range`) and
 `scenes.base.assemble` checks what every scene is made of (`check_particles`, `check_positions`,
 σ, dt against the stability criteria). `simulate` checks what it is given (`check_scene`: types,
 shapes and dtypes of State / Particles / Params against the Model, and the physical values).
@@ -100,20 +100,21 @@ def check_positions(position, domain, dx: float, min_distance: float = 0.5):
                          f"neighbour that close)")
 
 
-def check_wall_mirror(wall_mirror, n_wall: int, dim: int, wall_average: str):
-    """wall_average="mirror" needs every wall particle's vector to its mirror point, ``[N_w, d]``,
-    finite and nonzero (a wall particle in the wall surface has no mirror point of its own)."""
-    if wall_average != "mirror":
+def check_wall_mirror(wall_mirror, n_wall: int, dim: int, contact_line):
+    """contact_line="smooth_image" (mirror-point wall averages) needs every wall particle's vector
+    to its mirror point, ``[N_w, d]``, finite and nonzero (a wall particle in the wall surface has
+    no mirror point of its own). Other treatments (and scenes without walls) need none."""
+    if contact_line != "smooth_image":
         return
     if wall_mirror is None or np.size(wall_mirror) == 0:
-        raise ValueError("wall_average='mirror' needs particles.wall_mirror, each wall particle's vector 2 d_w n_w "
-                         "to its mirror point (the channel scenes supply it; for a scene of your own pass "
-                         "wall_mirror=[N_w, d] to scenes.base.assemble, e.g. from the solid's signed distance "
-                         "with scenes.base.wall_mirror_from_distance), or use wall_average='shepard'")
+        raise ValueError("contact_line='smooth_image' needs particles.wall_mirror, each wall particle's vector "
+                         "2 d_w n_w to its mirror point (the channel scenes supply it; for a scene of your own "
+                         "pass wall_mirror=[N_w, d] to scenes.base.assemble, e.g. from the solid's signed distance "
+                         "with scenes.base.wall_mirror_from_distance), or use contact_line='original' or 'image'")
     _shape("wall_mirror", wall_mirror, (n_wall, dim))
     length = np.linalg.norm(np.asarray(wall_mirror, dtype=float), axis=-1)
     if not (np.isfinite(length).all() and (length > 0).all()):
-        raise ValueError("wall_mirror must be finite and nonzero for every wall particle (wall_average='mirror'), "
+        raise ValueError("wall_mirror must be finite and nonzero for every wall particle (contact_line='smooth_image'), "
                          f"got {int((~(length > 0)).sum())} zero or non-finite rows")
 
 
@@ -155,7 +156,7 @@ def check_scene(scene: Scene):
     if not np.array_equal(np.asarray(scene.particles.wall_ids), np.flatnonzero(np.asarray(scene.particles.is_wall))):
         raise ValueError("particles.wall_ids must be the indices of the wall particles, "
                          "np.flatnonzero(particles.is_wall): build Particles with Particles.of(phase, mass, is_wall)")
-    check_wall_mirror(np.asarray(scene.particles.wall_mirror), len(scene.particles.wall_ids), m.dim, m.wall_average)
+    check_wall_mirror(np.asarray(scene.particles.wall_mirror), len(scene.particles.wall_ids), m.dim, m.contact_line)
     mass = np.asarray(scene.particles.mass)
     if not (np.isfinite(mass).all() and (mass > 0).all()):
         raise ValueError("particles.mass must be finite and > 0 for every particle")

@@ -24,8 +24,9 @@ def test_scenes_lists_periodic_drop(capsys):
     assert cli.main(["scenes"]) == 0
     out = capsys.readouterr().out
     assert "periodic-drop" in out and "square-drop" in out
-    assert "radius=0.25" in out  # defaults come from the builder's docstring
-    assert "parameters:" in out and "h_factor" in out
+    assert "parameters:" in out
+    assert "radius=0.25" in out and "h_factor=1.0" in out  # the defaults, from the builder's signature
+    assert "contact_line='smooth_image'" in out
 
 
 def test_run_writes_files_and_summary(run_output):
@@ -55,7 +56,7 @@ def _exit_status(argv, capsys):
 
 
 @pytest.mark.parametrize("argv, needle", [
-    (["run", "periodic-drop", "--set", "dxx=0.1"], "dxx"),
+    (["run", "periodic-drop", "--set", "dxx=0.1"], "did you mean 'dx'?"),
     (["run", "no-such-scene"], "no-such-scene"),
     (["run", "periodic-drop", "--set", "dx"], "name=value"),
     (["run", "periodic-drop", "--set", "dx=abc"], "dx='abc'"),

@@ -1,12 +1,10 @@
-"""The contact-line condition on short, coarse sessile-drop runs in a 2 × 1 channel.
+"""The contact-line treatments on short, coarse sessile-drop runs in a 2 × 1 channel.
 
-Fig. 5's quiet contact line, with the paper's continuation of the fluid–fluid stress into the
-wall (wall stress C; B and C are the same method at σ¹ʷ = σ²ʷ = 0) and the paper's Shepard wall
-extrapolation: at Δx = 1/15, t = 4 the drop's kinetic energy with the paper's image phase is
-~240× below the original method's, with the smooth image colour ~30×. The defaults (wall stress
-S, whose angles follow Young's law, with the walls' fields from their mirror points) give 185×.
-The angles are those of the defaults: 117.6° for Young's 120° and 64.7° for 60° at Δx = 1/15,
-t = 8 (S with Shepard averages: 117.7° and 62.7°; experiments/README.md has the long runs).
+Fig. 5's quiet contact line: at Δx = 1/15, t = 4 the drop's kinetic energy with the paper's image
+phase (contact_line="image") is ~240× below the original method's, with the recommended
+treatment (contact_line="smooth_image", the default) ~185×. The angles are those of the
+default: 117.6° for Young's 120° and 64.7° for 60° at Δx = 1/15, t = 8 (experiments/README.md
+has the long runs).
 """
 import numpy as np
 import pytest
@@ -26,45 +24,45 @@ def _late(result, key):
 @pytest.fixture(scope="module")
 def ninety_degree_runs():
     runs = {}
-    for method in ("none", "image", "smooth_image"):
-        scene = sphjax.scenes.sessile_drop(contact_line=method, wall_stress="C", wall_average="shepard", **COARSE)
-        runs[method] = sphjax.simulate(scene, t_end=4.0, n_records=20)
-    runs["default"] = sphjax.simulate(sphjax.scenes.sessile_drop(**COARSE), t_end=4.0, n_records=20)
+    for method in ("original", "image"):
+        runs[method] = sphjax.simulate(sphjax.scenes.sessile_drop(contact_line=method, **COARSE), t_end=4.0,
+                                       n_records=20)
+    runs["smooth_image"] = sphjax.simulate(sphjax.scenes.sessile_drop(**COARSE), t_end=4.0, n_records=20)
     return runs
 
 
+@pytest.mark.slow
 def test_image_phase_removes_the_contact_line_currents(ninety_degree_runs):
     """Paper Fig. 5: the image method's drop kinetic energy is orders of magnitude lower.
 
-    The paper reports ~10³ after long runs (we measure 9 000× at Δx = 1/20, t = 10); this short
-    coarse run gives ~240× for the paper's image phase and ~30× for the smooth image colour,
-    whose contact line is still moving at t = 4. Without the condition the ratio is 1.
+    The paper reports ~10³ after long runs (experiments/README.md, "Fig. 3–5"); this short coarse
+    run gives ~240× for the paper's image phase. Without the condition the ratio is 1.
     """
     ke = {m: _late(r, "kinetic_energy")[:, 0].mean() for m, r in ninety_degree_runs.items()}
-    assert ke["none"] / ke["image"] > 100
-    assert ke["none"] / ke["smooth_image"] > 10
+    assert ke["original"] / ke["image"] > 100
 
 
-def test_the_defaults_keep_the_contact_line_quiet(ninety_degree_runs):
-    """The defaults, wall stress S with the walls' fields from their mirror points: ~185× below the
-    original method on this short coarse run (wall stress S with Shepard averages: 12×; long runs
-    in experiments/README.md: 1.1·10³× at Δx = 1/20 over t ∈ [5, 8])."""
+@pytest.mark.slow
+def test_the_default_keeps_the_contact_line_quiet(ninety_degree_runs):
+    """The default treatment, smooth_image: ~185× below the original method on this short
+    coarse run."""
     ke = {m: _late(r, "kinetic_energy")[:, 0].mean() for m, r in ninety_degree_runs.items()}
-    assert ke["none"] / ke["default"] > 100
+    assert ke["original"] / ke["smooth_image"] > 100
 
 
-@pytest.mark.parametrize("method", ["image", "smooth_image", "default"])
+@pytest.mark.slow
+@pytest.mark.parametrize("method", ["image", "smooth_image"])
 def test_neutral_wall_keeps_ninety_degrees(ninety_degree_runs, method):
-    """σ¹ʷ = σ²ʷ = 0: the image treatments hold the contact angle near 90° (89.0°, 87.8° and, with
-    the defaults, 91.2° on this grid at t = 4; the original method's spurious vortices move it by
-    more)."""
+    """σ¹ʷ = σ²ʷ = 0: the image treatments hold the contact angle near 90° (89.0° and 91.2° on
+    this grid at t = 4; the original method's spurious vortices move it by more)."""
     angle = _late(ninety_degree_runs[method], "contact_angle").mean()
     assert angle == pytest.approx(90.0, abs=4.0)
 
 
+@pytest.mark.slow
 def test_on_the_hexagonal_lattice_with_wendland_c4_the_image_method_comes_to_rest():
     """The 90° drop started as its equilibrium semicircle (start="cap") on the hexagonal lattice
-    with the C4 kernel, Δx = 1/10: with the image method (the defaults) its kinetic energy decays
+    with the C4 kernel, Δx = 1/10: with the default treatment its kinetic energy decays
     exponentially, tenfold per unit time (window means 3.8·10⁻⁸ over t ∈ [2, 3], 2.9·10⁻¹⁰ over
     [4, 5]; 8·10⁻¹⁷ at t = 10, 1·10⁻²⁶ at t = 20), while the original method's stays at
     2–7·10⁻⁴. A wrong wall colour, a
@@ -73,8 +71,8 @@ def test_on_the_hexagonal_lattice_with_wendland_c4_the_image_method_comes_to_res
     the KE of two records 0.01 apart differ by a factor of a few.)"""
     scene = dict(dx=1 / 10, start="cap", lattice="hexagonal", kernel="wendland_c4")
     runs = {"image": sphjax.simulate(sphjax.scenes.sessile_drop(**scene), t_end=5.0, n_records=20).history,
-            "none": sphjax.simulate(sphjax.scenes.sessile_drop(contact_line="none", wall_average="shepard", **scene),
-                                    t_end=5.0, n_records=20).history}
+            "original": sphjax.simulate(sphjax.scenes.sessile_drop(contact_line="original", **scene),
+                                        t_end=5.0, n_records=20).history}
 
     def mean_ke(run, lo, hi):
         t, ke = np.asarray(runs[run]["t"]), np.asarray(runs[run]["kinetic_energy"])[:, 0]
@@ -82,10 +80,11 @@ def test_on_the_hexagonal_lattice_with_wendland_c4_the_image_method_comes_to_res
 
     assert mean_ke("image", 4, 5) < 1e-9
     assert mean_ke("image", 4, 5) < 0.03 * mean_ke("image", 2, 3)  # still decaying (0.008)
-    assert mean_ke("none", 4, 5) > 1e-5
+    assert mean_ke("original", 4, 5) > 1e-5
     assert np.asarray(runs["image"]["contact_angle"])[-1] == pytest.approx(90.0, abs=1.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sigma_1w, sigma_2w", [(1.0, 0.5), (0.5, 1.0)])
 def test_wetting_and_non_wetting_angles(sigma_1w, sigma_2w):
     """Young: 120° for (σ¹ʷ, σ²ʷ) = (1, 0.5), 60° for (0.5, 1); measured 117.6° and 64.7° at

@@ -30,8 +30,32 @@ def test_unknown_scene_suggests_the_closest():
                                                      (square_drop, "sigmaa", "sigma"),
                                                      (periodic_drop, "allow_unstable", "allow_unstable_dt")])
 def test_unknown_parameter_suggests_the_closest(builder, typo, closest):
-    with pytest.raises(ValueError, match=f"unknown parameter '{typo}'.*did you mean '{closest}'"):
+    with pytest.raises(TypeError, match=f"unexpected keyword argument '{typo}'.*did you mean '{closest}'"):
         builder(**{typo: 1.0})
+
+
+def test_builders_are_keyword_only_with_their_defaults_in_the_signature():
+    import inspect
+    for builder in scenes.SCENES.values():
+        params = inspect.signature(builder).parameters.values()
+        assert all(p.kind is inspect.Parameter.KEYWORD_ONLY and p.default is not inspect.Parameter.empty
+                   for p in params), builder.__name__
+    with pytest.raises(TypeError):
+        periodic_drop(0.25)
+    for builder in (scenes.sessile_drop, scenes.spreading_drop, scenes.hydrostatic_column):
+        assert inspect.signature(builder).parameters["contact_line"].default == scenes.defaults.CONTACT_LINE
+
+
+def test_a_float64_scene_without_x64_names_the_way_out():
+    import jax
+    jax.config.update("jax_enable_x64", False)
+    try:
+        with pytest.raises(ValueError, match=r"dtype='float64' needs JAX's 64-bit mode.*jax_enable_x64.*"
+                                             r"JAX_ENABLE_X64=1.*dtype='float32'"):
+            periodic_drop(dx=DX)
+        assert periodic_drop(dx=DX, dtype="float32").state.position.dtype == jnp.float32
+    finally:
+        jax.config.update("jax_enable_x64", True)
 
 
 # ----------------------------------------------------------------------------- builder values
@@ -68,7 +92,7 @@ def test_allow_unstable_dt_must_be_a_bool():
 
 
 def test_dt_above_the_stability_criteria_is_refused(scene):
-    stable = scene.info["dt_stable"]
+    stable = scene.scales.dt_stable
     with pytest.raises(ValueError, match=r"dt=.* exceeds the stable time step dt_stable = .*allow_unstable_dt=True") as e:
         periodic_drop(dx=DX, dt=2 * stable)
     assert f"{stable:.4g}" in str(e.value)  # the allowed range is stated
@@ -77,16 +101,16 @@ def test_dt_above_the_stability_criteria_is_refused(scene):
 
 
 def test_dt_at_the_criteria_and_the_opt_out_are_accepted(scene):
-    stable = scene.info["dt_stable"]
+    stable = scene.scales.dt_stable
     assert float(periodic_drop(dx=DX, dt=stable).params.dt) == pytest.approx(stable)
     fast = periodic_drop(dx=DX, dt=20 * stable, allow_unstable_dt=True)
     assert float(fast.params.dt) == pytest.approx(20 * stable)
-    assert fast.info["allow_unstable_dt"] is True
+    assert fast.scales.allow_unstable_dt is True
     assert fast.info["kwargs"]["allow_unstable_dt"] is True  # so that a file's scene rebuilds the same
 
 
 def test_simulate_refuses_a_dt_raised_after_building(scene):
-    stable = scene.info["dt_stable"]
+    stable = scene.scales.dt_stable
     fast = scene.replace(params=scene.params.replace(dt=jnp.asarray(3 * stable)))
     with pytest.raises(ValueError, match=r"params.dt = .* exceeds the stable time step"):
         sphjax.simulate(fast, 1e-3)
@@ -109,11 +133,18 @@ def test_sigma_without_an_equilibrium_angle_is_refused():
         wetting.sessile_drop(sigma_12=1.0, sigma_1w=0.0, sigma_2w=1.5)
 
 
-@pytest.mark.parametrize("name, value", [("wall_stress", "D"), ("wall_pressure", "mirror"), ("contact_line", "nearest")])
-def test_unknown_wall_treatment_names_the_choice_and_the_allowed_ones(name, value):
+@pytest.mark.parametrize("value", ["nearest", "none", "S"])
+def test_unknown_wall_treatment_names_the_choice_and_the_allowed_ones(value):
     from sphjax.scenes import wetting
-    with pytest.raises(ValueError, match=f"{name} must be one of .* got '{value}'"):
-        wetting.sessile_drop(dx=1 / 10, **{name: value})
+    with pytest.raises(ValueError, match=f"contact_line must be one of .*'original', 'image', 'smooth_image'.* got '{value}'"):
+        wetting.sessile_drop(dx=1 / 10, contact_line=value)
+
+
+@pytest.mark.parametrize("name", ["wall_stress", "wall_pressure", "wall_average"])
+def test_the_former_wall_switches_are_no_keywords(name):
+    from sphjax.scenes import wetting
+    with pytest.raises(TypeError, match=f"unexpected keyword argument '{name}'"):
+        wetting.sessile_drop(dx=1 / 10, **{name: "S"})
 
 
 # ----------------------------------------------------------------------------- particles (assemble)
@@ -132,7 +163,7 @@ def _assemble(position=None, phase=None, sigma=None, domain=None, **kw):
 
 def test_assemble_accepts_a_lattice():
     scene = _assemble()
-    assert scene.particles.n == 100 and scene.info["velocity_scale"] > 0
+    assert scene.particles.n == 100 and scene.scales.velocity_scale > 0
 
 
 @pytest.mark.parametrize("where", [(0.5, 0.2), (-0.01, 0.2), (0.2, 0.5), (0.2, 7.0)])

@@ -7,18 +7,10 @@ not); the kinetic-energy blow-up; NaN; wall penetration and leaving the domain i
 channel; χ = 0 on the periodic drop does not fail (negative pressure only).
 
 New here, from the map:
-* χ = 0 on the sessile drop with the image method, eq. 27's wall pressure
-  (wall_pressure="adami") and wall stress B fails with "wall_penetration": the ambient
-  particles beside the two contact lines are pulled onto the bottom wall and cross its surface
-  (by ~0.003 dx; Δx = 1/10: step 216, t = 0.32; the map, Δx = 1/15: t = 0.18, and also for
-  χ = 0.5 and 1 × the interface dip). The scene's χ rule (≈ 3 × the dip here) runs, and so does
-  the original method (contact_line="none") at χ = 0. With a tolerance of dx/4 the χ = 0 run
-  goes on (the particle grazes the surface, it does not plunge) — with negative pressure. With
-  the traction wall pressure (the default) the χ = 0 run does not fail (to t = 4 at least): the
-  copied interface-layer dip of eq. 27 was what put the contact line in tension. Nor does it
-  (to t = 0.4) with eq. 27 and wall stress C or S (the default): B's wall tension, raised where
-  the two phases meet above the wall, added to that tension.
-* The sessile drop's top wall is checked too (``info["lid_y"]``).
+* χ = 0 on the sessile drop keeps the fluid above the wall with every wall treatment (the
+  traction wall pressure does not copy the interface-layer pressure dip into the wall, which
+  with eq. 27's pressure put the contact line in tension; experiments/README.md, "Stability").
+* The sessile drop's top wall is checked too.
 No density-ratio or viscosity-ratio failure was found (heavy drops up to 1000 and η ratios up to
 100 run; the heavy drops are inaccurate in a short run, not unstable), so none is tested.
 """
@@ -40,7 +32,7 @@ N_RECORDS = 4
 def _sessile(**kw):
     """The map's sessile drop (120°) at Δx = 1/10, without the shape observables (not needed)."""
     scene = sessile_drop(dx=DX, box_width=2.0, box_height=1.0, sigma_1w=1.0, sigma_2w=0.5, **kw)
-    return scene.replace(info=dict(scene.info, observables={}))
+    return scene.replace(info=dict(scene.info, observables={}), observables=())
 
 
 def _fluid_finite(state):
@@ -51,46 +43,9 @@ def _fluid_finite(state):
 # ----------------------------------------------------------------------------- χ = 0 at the contact line
 
 
-def test_chi_zero_image_method_pulls_ambient_particles_into_the_wall():
-    scene = _sessile(chi=0.0, wall_pressure="adami", wall_stress="B")
-    assert float(scene.params.chi) == 0.0
-    with pytest.raises(sphjax.SimulationError) as exc:
-        sphjax.simulate(scene, T_END, n_records=N_RECORDS)
-    e = exc.value
-    assert e.cause == "wall_penetration"
-    assert "y >= 0" in str(e) and "y <= 1" in str(e)  # bottom wall and lid are both checked
-    # the worst particles are ambient (phase 2) particles of the first row, beside a contact line
-    phase = np.asarray(scene.particles.phase)
-    x0 = np.asarray(scene.state.position)
-    drop_x = x0[phase == 0, 0]
-    for index, value in e.worst[0]["worst"]:
-        assert phase[index] == 1
-        assert float(value.split("=")[1]) < 0  # below the wall surface y = 0 at the failing step
-        assert x0[index, 1] == pytest.approx(DX / 2)
-        assert min(abs(x0[index, 0] - drop_x.min()), abs(x0[index, 0] - drop_x.max())) <= 1.5 * DX
-    # the last good state is kept: finite, before the failure, every fluid particle above the wall
-    good = e.result.state
-    _fluid_finite(good)
-    assert 0.1 < float(good.time) < e.time < T_END
-    fluid = ~np.asarray(scene.particles.is_wall)
-    assert np.asarray(good.position)[fluid, 1].min() >= 0.0
-    assert e.result.history["min_pressure"][-1] < 0  # the layer at the wall is in tension
-
-
-def test_chi_zero_is_a_graze_not_a_plunge():
-    # with a tolerance of dx/4 beyond the wall surface the same run goes on past the failure time
-    scene = _sessile(chi=0.0, wall_pressure="adami", wall_stress="B")
-    result = sphjax.simulate(scene, T_END, n_records=N_RECORDS, limits=failures.Limits(wall_margin=0.25))
-    fluid = ~np.asarray(scene.particles.is_wall)
-    assert np.asarray(result.state.position)[fluid, 1].min() > -0.25 * DX
-    assert result.history["min_pressure"].min() < 0
-
-
-@pytest.mark.parametrize("kw", [dict(), dict(chi=0.0, contact_line="none"), dict(chi=0.0),
-                                dict(chi=0.0, wall_pressure="adami"),
-                                dict(chi=0.0, wall_pressure="adami", wall_stress="C")],
-                         ids=["chi_rule", "chi0_original_method", "chi0_traction_wall_pressure",
-                              "chi0_adami_wall_stress_S", "chi0_adami_wall_stress_C"])
+@pytest.mark.parametrize("kw", [dict(), dict(chi=0.0, contact_line="original"), dict(chi=0.0, contact_line="image"),
+                                dict(chi=0.0)],
+                         ids=["chi_rule", "chi0_original", "chi0_image", "chi0_smooth_image"])
 def test_the_fluid_stays_above_the_wall(kw):
     scene = _sessile(**kw)
     result = sphjax.simulate(scene, T_END, n_records=N_RECORDS)

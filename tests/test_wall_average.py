@@ -1,4 +1,5 @@
-"""Wall averages from the mirror point (`Model.wall_average = "mirror"`, `walls.wall_neighbours`)."""
+"""Wall averages from the mirror point (contact_line="smooth_image", `walls.wall_neighbours`) and
+around the wall particle (Shepard: "original", "image")."""
 from __future__ import annotations
 
 import importlib
@@ -22,7 +23,7 @@ def _at_rest(scene):
 
 
 def test_channel_mirror_points_are_the_wall_particles_reflected_in_their_wall():
-    s = sessile_drop(dx=1 / 20, wall_average="mirror")
+    s = sessile_drop(dx=1 / 20)
     x = np.asarray(s.state.position)[np.asarray(s.particles.wall_ids)]
     image = x + np.asarray(s.particles.wall_mirror)
     lid = s.info["lid_y"]
@@ -64,8 +65,8 @@ def test_wall_mirror_from_distance_rejects_fluid_points_and_non_distances():
         wall_mirror_from_distance(wall[0], lambda q: -q[1])
 
 
-@pytest.mark.parametrize("wall_average", ["shepard", "mirror"])
-def test_wall_rows_take_the_fluid_field_at_their_mirror_points(wall_average):
+@pytest.mark.parametrize("contact_line", ["original", "smooth_image"])
+def test_wall_rows_take_the_fluid_field_at_their_mirror_points(contact_line):
     """Fields y and x² on the fluid lattice, averaged into the first two wall rows (away from
     the periodic seam, where x² jumps). The mirror mean of y is the height of the mirror point,
     up to 0.0145 Δx: the first row's disc reaches into the wall, the second's is cut at the
@@ -73,7 +74,8 @@ def test_wall_rows_take_the_fluid_field_at_their_mirror_points(wall_average):
     centre at h_m = Δx/2). Its spread along the wall, (⟨x²⟩ − x_w²)^½, is 0.17 Δx. The Shepard
     means spread over 0.59–0.68 Δx, and the second row's field is that of the first fluid row,
     a whole Δx below its mirror point: the wall's fields blurred along and across the wall."""
-    s = sessile_drop(dx=1 / 20, wall_average=wall_average)
+    s = sessile_drop(dx=1 / 20, contact_line=contact_line)
+    mirror = contact_line == "smooth_image"
     dx = s.model.dx
     wall = walls.wall_neighbours(_at_rest(s), s.particles, s.model)
     x = np.asarray(s.state.position)
@@ -84,12 +86,12 @@ def test_wall_rows_take_the_fluid_field_at_their_mirror_points(wall_average):
     for depth, mirror_offset in ((0.5, 0.0145), (1.5, -0.0145)):
         row = away_from_seam & np.isclose(x[ids, 1], -depth * dx)
         offset = (height[row] - depth * dx) / dx
-        if wall_average == "mirror":
+        if mirror:
             assert np.allclose(offset, mirror_offset, atol=1e-3)
             assert np.allclose(np.sqrt(spread2[row]), 0.170 * dx, rtol=0.01)
         else:
             assert np.all(np.sqrt(spread2[row]) > 0.55 * dx)
-    if wall_average == "mirror":
+    if mirror:
         normal, y = np.asarray(wall.normal), x[ids, 1]
         assert np.allclose(normal[(y < 0) & (y > -2 * dx)], [0.0, 1.0])
         assert np.allclose(normal[y < -2 * dx], 0.0)  # the third row: no fluid in reach
@@ -98,20 +100,20 @@ def test_wall_rows_take_the_fluid_field_at_their_mirror_points(wall_average):
         assert np.allclose(height[second], 0.5 * dx)
 
 
-@pytest.mark.parametrize("wall_average, limit", [("shepard", None), ("mirror", 0.02)])
-def test_the_flat_90_degree_slab_is_in_balance_at_the_wall(wall_average, limit):
+@pytest.mark.parametrize("contact_line, limit", [("image", None), ("smooth_image", 0.02)])
+def test_the_flat_90_degree_slab_is_in_balance_at_the_wall(contact_line, limit):
     """Phase 1 filling |x − centre| < ½ from the wall to the lid: flat interfaces meeting both
     walls at 90°, an exact equilibrium. In the bulk the slab is uniform in y, so a first-row
     particle's acceleration minus that of the mid-height particle of its column is the force the
-    wall treatment adds at the contact line. With the mirror point it is below 2 % of the
-    interface layer's own normal force (measured 1.3 %); with Shepard averages, which blur the
-    interface's stress and colour along the wall, 18 % (experiments/README.md)."""
-    scene = sessile_drop(dx=1 / 20, wall_average=wall_average)
+    wall treatment adds at the contact line. With the mirror point ("smooth_image") it is below
+    2 % of the interface layer's own normal force (measured 1.3 %); with the image phase and
+    Shepard averages, which blur the interface's pressure along the wall, more than 10 %."""
+    scene = sessile_drop(dx=1 / 20, contact_line=contact_line)
     x = np.asarray(scene.state.position)
     fluid = ~np.asarray(scene.particles.is_wall)
     phase = np.where(fluid, np.where(np.abs(x[:, 0] - scene.info["centre_x"]) < 0.5, 0, 1), 2)
     scene = scene.replace(particles=scene.particles.replace(phase=jnp.asarray(phase, jnp.int32)),
-                          info=dict(scene.info, observables={}))
+                          info=dict(scene.info, observables={}), observables=())
     state, _ = prepare(scene)
     acc = np.asarray(state.acceleration)
     row = np.round(x[:, 1] / scene.model.dx - 0.5).astype(int)
@@ -137,24 +139,26 @@ def test_mirror_average_needs_the_wall_mirror():
     kw = dict(name="plate", kwargs={}, position=position, phase=np.where(is_wall, 1, 0), is_wall=is_wall,
               domain=Domain((0.0, -0.6), (1.0, 0.8), (True, False)), dx=dx, h_factor=1.0, rho0=[1.0],
               eta=[0.1], sigma=sigma_matrix(1, True), gravity=(0.0, -1.0), length=0.5, height=0.5)
-    assert assemble(**kw).model.wall_average == "shepard"
-    with pytest.raises(ValueError, match="wall_average='mirror' needs particles.wall_mirror"):
-        assemble(**kw, wall_average="mirror")
+    for treatment in ("original", "image"):
+        assert assemble(**kw, contact_line=treatment).model.contact_line == treatment
+    with pytest.raises(ValueError, match="contact_line='smooth_image' needs particles.wall_mirror"):
+        assemble(**kw)
     with pytest.raises(ValueError, match=r"wall_mirror must have shape \[30, 2\]"):
-        assemble(**kw, wall_average="mirror", wall_mirror=np.ones((30, 1)))
+        assemble(**kw, wall_mirror=np.ones((30, 1)))
     with pytest.raises(ValueError, match="wall_mirror must be finite and nonzero"):
-        assemble(**kw, wall_average="mirror", wall_mirror=np.zeros((30, 2)))
+        assemble(**kw, wall_mirror=np.zeros((30, 2)))
     mirror = np.stack([np.zeros(30), -2.0 * wall[:, 1]], -1)
-    assert assemble(**kw, wall_average="mirror", wall_mirror=mirror).model.wall_average == "mirror"
-    with pytest.raises(ValueError, match="wall_average must be one of"):
-        sphjax.scenes.sessile_drop(wall_average="ghost")
+    model = assemble(**kw, wall_mirror=mirror).model
+    assert model.contact_line == "smooth_image" and model.mirror_average
+    with pytest.raises(ValueError, match="contact_line must be one of"):
+        sphjax.scenes.sessile_drop(contact_line="ghost")
 
 
 def test_the_mirror_average_is_differentiable():
     """d(contact angle)/d(wall tensions) through a short window with the mirror-point weights
     (smooth in the positions): forward-mode autodiff equals central differences."""
     sens = importlib.import_module("sphjax.sensitivity")  # the module, not the function of that name
-    scene = sessile_drop(dx=1 / 15, sigma_1w=0.5, sigma_2w=0.5, wall_average="mirror")
+    scene = sessile_drop(dx=1 / 15, sigma_1w=0.5, sigma_2w=0.5)
     angle, grads = sens.sensitivity(scene, 0.1, method="window", window=0.1, mode="forward")
     angle_d, grads_d = sens.finite_difference(scene, 0.1, method="window", window=0.1, step=1e-6)
     assert angle == pytest.approx(angle_d, rel=1e-12)
@@ -168,7 +172,7 @@ def test_the_force_has_a_finite_derivative_with_a_fluid_particle_on_a_mirror_poi
     point of a wall particle (r_m = 0): the derivative of the accelerations with respect to the
     positions must be finite there (W'(0) = 0), as it is one step later."""
     from sphjax.linear_stability import linearised_dynamics
-    scene = sessile_drop(dx=1 / 20, box_width=0.8, box_height=0.4, width=0.2, height=0.1, wall_average="mirror")
+    scene = sessile_drop(dx=1 / 20, box_width=0.8, box_height=0.4, width=0.2, height=0.1)
     x = np.asarray(scene.state.position)
     mirror_points = x[np.asarray(scene.particles.wall_ids)] + np.asarray(scene.particles.wall_mirror)
     fluid = x[~np.asarray(scene.particles.is_wall)]

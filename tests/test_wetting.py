@@ -2,8 +2,8 @@
 
 The drop-shape observables on synthetic caps are in test_drop_shape.py.
 
-Fast: the only simulations are a 300-step hydrostatic column (260 particles) and a short
-smoke run of a coarse sessile drop (630 particles).
+The simulations (a hydrostatic column of 260 particles, a short smoke run of a coarse sessile
+drop of 630 particles) are marked slow.
 """
 import math
 
@@ -16,7 +16,7 @@ import sphjax
 from sphjax import theory
 from sphjax.neighbours import NeighbourSearch, pair_geometry
 from sphjax.physics import density, forces, walls
-from sphjax.physics.contact_line import image_colour, image_phase, smooth_image_colour
+from sphjax.physics.contact_line import image_colour, image_phase
 from sphjax.physics.forces import particle_surface_stress
 from sphjax.scenes.channel import wall_rows
 from sphjax.scenes.hydrostatic import hydrostatic_column
@@ -41,8 +41,7 @@ def test_sessile_drop_defaults():
     assert s.info["theory"]["R"] == pytest.approx(0.56419, abs=1e-5)
     assert s.info["wall_y"] == 0.0 and s.info["centre_x"] == pytest.approx(1.0)
     assert np.all(phase[wall] == 2) and np.all(np.asarray(s.state.velocity) == 0)
-    assert s.model.walls and s.model.contact_line == "smooth_image" and s.model.wall_stress == "S"
-    assert s.model.wall_pressure == "traction"
+    assert s.model.walls and s.model.contact_line == "smooth_image" and s.model.no_slip is True
     assert s.model.domain.periodic == (True, False)
     assert s.info["n_fluid"] == 60 * 30 and s.info["n_wall"] == 2 * 3 * 60  # the 2 × 1 box
     # The drop block: 30 columns x 15 rows standing on the wall, centred.
@@ -206,11 +205,11 @@ def test_negative_sigma_and_bad_start_are_rejected():
 
 
 def test_unknown_keyword_suggests_the_closest_name():
-    with pytest.raises(ValueError, match="did you mean 'sigma_1w'"):
+    with pytest.raises(TypeError, match="did you mean 'sigma_1w'"):
         sessile_drop(sigma_1W=0.5)
-    with pytest.raises(ValueError, match="did you mean 'eotvos'"):
+    with pytest.raises(TypeError, match="did you mean 'eotvos'"):
         spreading_drop(eotvo=2.0)
-    with pytest.raises(ValueError, match="did you mean 'depth'"):
+    with pytest.raises(TypeError, match="did you mean 'depth'"):
         hydrostatic_column(dept=1.0)
 
 
@@ -266,39 +265,44 @@ def test_image_phase_copies_the_column_above():
     assert np.array_equal(image[~wall], phase[~wall])
 
 
+@pytest.mark.slow
 def test_smooth_image_colour_is_a_continuous_mean_of_the_fluid_above():
-    """Shepard mean of the fluid colours: a partition of unity on every wall particle that sees
-    fluid, the column's phase far from the drop's edges, a monotone ramp across an edge, and a
-    nonzero derivative with respect to the position of the drop particle at the corner (the
-    nearest-neighbour image phase is piecewise constant there)."""
+    """The image colour of "smooth_image", the mean colour around each wall particle's mirror
+    point: a partition of unity on every wall particle that sees fluid, the column's phase far
+    from the drop's edges, a monotone ramp across an edge, and a nonzero derivative with respect
+    to the position of the drop particle at the corner (the nearest-neighbour image phase is
+    piecewise constant there)."""
     s = sessile_drop()
     m = s.model
-    radius = m.cutoff + 0.5 * m.skin * m.dx
+    reach = 1.5 * m.dx  # the support 3 h_m of the mirror-point weights (walls.MIRROR_H = 0.5)
     nbrs = NeighbourSearch(m).allocate(s.state.position)
 
     def colour_of(position):
-        return smooth_image_colour(pair_geometry(position, nbrs, m), s.particles, radius, 2, 2)
+        pairs = pair_geometry(position, nbrs, m)
+        return image_colour(pairs, s.particles, m, position.dtype, walls.wall_neighbours(pairs, s.particles, m))
 
     colour = np.asarray(colour_of(s.state.position))
     x = np.asarray(s.state.position)
     wall = np.asarray(s.particles.is_wall)
-    bottom = wall & (x[:, 1] < 0)
+    sees = wall & (colour.sum(axis=1) > 0)
+    bottom = sees & (x[:, 1] < 0)
     assert np.all(colour[~wall] == 0)
-    assert np.allclose(colour[bottom].sum(axis=1), 1.0, atol=1e-12)
+    assert np.sum(bottom) == 2 * 60  # the first two rows under the fluid (the third is out of reach)
+    assert np.allclose(colour[sees].sum(axis=1), 1.0, atol=1e-12)
     assert colour.min() >= 0.0
     drop = ~wall & (np.asarray(s.particles.phase) == 0)
     left, right = x[drop, 0].min() - m.dx / 2, x[drop, 0].max() + m.dx / 2
-    inner = bottom & (x[:, 0] > left + radius) & (x[:, 0] < right - radius)
-    outer = bottom & ((x[:, 0] < left - radius) | (x[:, 0] > right + radius))
+    inner = bottom & (x[:, 0] > left + reach) & (x[:, 0] < right - reach)
+    outer = bottom & ((x[:, 0] < left - reach) | (x[:, 0] > right + reach))
     assert np.allclose(colour[inner, 0], 1.0, atol=1e-12) and np.all(colour[outer, 0] == 0.0)
-    top_row = bottom & (x[:, 1] > -m.dx) & (np.abs(x[:, 0] - left) < radius)
+    top_row = bottom & (x[:, 1] > -m.dx) & (np.abs(x[:, 0] - left) < 2 * reach)
     order = np.argsort(x[top_row, 0])
     ramp = colour[top_row, 0][order]
     assert np.all(np.diff(ramp) >= 0) and ramp[0] < 0.1 and ramp[-1] > 0.9
     corner = int(np.flatnonzero(drop & (x[:, 1] < m.dx))[np.argmin(x[drop & (x[:, 1] < m.dx), 0])])
-    under = int(np.flatnonzero(top_row)[np.argmin(np.abs(x[top_row, 0] - x[corner, 0]))])
-    grad = jax.grad(lambda p: colour_of(p)[under, 0])(s.state.position)
-    assert abs(float(grad[corner, 1])) > 1.0  # per unit length (the corner sits straight above)
+    beside = int(np.flatnonzero(top_row)[np.argmin(np.abs(x[top_row, 0] - (x[corner, 0] - m.dx)))])
+    grad = jax.grad(lambda p: colour_of(p)[beside, 0])(s.state.position)
+    assert float(grad[corner, 0]) < -1.0  # per unit length: the corner moving away lowers the colour
 
 
 # ----------------------------------------------------------------------------- wall pressure
@@ -307,12 +311,12 @@ def test_smooth_image_colour_is_a_continuous_mean_of_the_fluid_above():
 P0 = 1.0  # the flat layer's far-field pressure
 
 
-def _flat_fluid_wall_layer(wall_stress):
+def _flat_fluid_wall_layer(contact_line):
     """Phase-1 fluid on a flat wall (σ¹ʷ = 1) with the fluid pressure in normal balance,
     p_f = P0 + Π_f,yy (T_yy = −P0 throughout the fluid). Returns the pieces the layer tests
     need and ``tension(p, rows)``, the tangential tension ∫ (T_xx + P0) dy of those rows with
     T = −p I + Π."""
-    s = sessile_drop(dx=1 / 20, sigma_1w=1.0, sigma_2w=0.5, wall_stress=wall_stress, wall_average="shepard")
+    s = sessile_drop(dx=1 / 20, sigma_1w=1.0, sigma_2w=0.5, contact_line=contact_line)
     m = s.model
     parts = s.particles.replace(phase=jnp.where(s.particles.is_wall, 2, 0))
     x = s.state.position
@@ -335,13 +339,15 @@ def _flat_fluid_wall_layer(wall_stress):
                 floor=floor, lower_fluid=lower_fluid, tension=tension)
 
 
+@pytest.mark.slow
 def test_traction_wall_pressure_gives_each_half_of_a_fluid_wall_layer_half_the_tension():
-    """The flat layer with wall stress C: its tangential tension is σ¹ʷ split equally, the fluid
+    """The flat layer with the image treatment (its wall particles carry a fluid–wall stress of
+    their own, with Shepard averages): its tangential tension is σ¹ʷ split equally, the fluid
     rows carry the planar check's 0.5004. With `traction_wall_pressure` the wall rows carry 0.5
     too and the normal traction is continuous into the wall; with Adami's extrapolated pressure
     the wall rows carry 0.71: the layer pulls with 1.21 σ¹ʷ, the bias measured on the static
     drops."""
-    layer = _flat_fluid_wall_layer("C")
+    layer = _flat_fluid_wall_layer("image")
     s, parts, stress, floor = layer["scene"], layer["parts"], layer["stress"], layer["floor"]
     tension = layer["tension"]
     wall_nbrs = layer["wall_nbrs"]
@@ -354,23 +360,24 @@ def test_traction_wall_pressure_gives_each_half_of_a_fluid_wall_layer_half_the_t
     assert tension(adami, floor) == pytest.approx(0.706, abs=0.01)
 
 
-def test_variant_s_puts_the_whole_fluid_wall_tension_on_the_fluid_rows():
-    """Wall stress S: the wall is rigid, so the fluid rows of the flat layer carry all of σ¹ʷ,
-    twice C's one-sided 0.5004 (the wall rows carry the fluid's stress mirrored, not a half layer
-    of their own)."""
-    layer = _flat_fluid_wall_layer("S")
+def test_smooth_image_puts_the_whole_fluid_wall_tension_on_the_fluid_rows():
+    """"smooth_image": the wall is rigid, so the fluid rows of the flat layer carry all of σ¹ʷ,
+    twice the image treatment's one-sided 0.5004 (the wall rows carry the fluid's stress
+    mirrored, not a half layer of their own)."""
+    layer = _flat_fluid_wall_layer("smooth_image")
     assert layer["tension"](layer["p_fluid"], layer["lower_fluid"]) == pytest.approx(1.0008, abs=1e-4)
 
 
 # ----------------------------------------------------------------------------- runs
 
 
-@pytest.mark.parametrize("wall_average", ["shepard", "mirror"])
-def test_hydrostatic_column_settles_with_the_right_gradient(wall_average):
+@pytest.mark.slow
+@pytest.mark.parametrize("contact_line", ["original", "smooth_image"])
+def test_hydrostatic_column_settles_with_the_right_gradient(contact_line):
     """Eq. 27's body-force term extrapolates p_f + ρ_f g·(x_w − x_f) from each fluid neighbour, so
-    the wall pressure is hydrostatic with either set of weights, the wall's own or its mirror
-    point's."""
-    scene = hydrostatic_column(wall_average=wall_average)
+    the wall pressure is hydrostatic with either set of weights, the wall's own (Shepard,
+    "original") or its mirror point's ("smooth_image")."""
+    scene = hydrostatic_column(contact_line=contact_line)
     assert scene.info["n_fluid"] == 200 and scene.info["n_wall"] == 60
     result = sphjax.simulate(scene, t_end=2.5, n_records=5)  # ~2000 steps: the start rings briefly
     fluid = ~np.asarray(scene.particles.is_wall)
@@ -391,6 +398,7 @@ def test_hydrostatic_column_settles_with_the_right_gradient(wall_average):
     assert result.history["max_speed"].max() < 0.01 * math.sqrt(g * depth)
 
 
+@pytest.mark.slow
 def test_coarse_sessile_drop_runs_and_records_its_shape():
     scene = sessile_drop(dx=1 / 15, box_width=2.0, box_height=1.0, sigma_1w=1.0, sigma_2w=0.5)
     assert scene.info["n_drop"] == 112 and scene.particles.n == 450 + 180
@@ -409,16 +417,15 @@ def _accelerations_at_rest(scene, particles, params):
     return np.asarray(forces.acceleration(x, jnp.zeros_like(x), nbrs, particles, params, scene.model)[0])
 
 
-@pytest.mark.parametrize("variant, neutral, wall_average", [("C", True, "shepard"), ("S", True, "shepard"),
-                                                           ("B", False, "shepard"), ("S", True, "mirror")])
-def test_a_common_shift_of_the_wall_tensions_is_neutral(variant, neutral, wall_average):
+@pytest.mark.parametrize("contact_line, neutral", [("image", True), ("smooth_image", True), ("original", False)])
+def test_a_common_shift_of_the_wall_tensions_is_neutral(contact_line, neutral):
     """Young's law depends on σ²ʷ − σ¹ʷ only, so adding s to both wall tensions must act on the
     fluid as an adhesion that does not care which fluid is at the wall: the change of every
     fluid acceleration is the same for the drop on the wall as for the wall under ambient fluid
-    alone. Exact (to round-off) for C and S, whose walls feel the fluid as one phase; B's walls
-    sum σ^{wl} S(∇C^l) over the phases, and since |∇C¹| + |∇C²| > |∇C¹ + ∇C²| where the two
-    meet, its wall tension rises at the contact line (the 90° drop reads 83° at s = 0.5)."""
-    s = sessile_drop(dx=1 / 20, wall_stress=variant, wall_average=wall_average)
+    alone. Exact (to round-off) for "image" and "smooth_image", whose walls feel the fluid as one
+    phase; the original method's walls sum σ^{wl} S(∇C^l) over the phases, and since
+    |∇C¹| + |∇C²| > |∇C¹ + ∇C²| where the two meet, its wall tension rises at the contact line."""
+    s = sessile_drop(dx=1 / 20, contact_line=contact_line)
     ambient = s.particles.replace(phase=jnp.where(s.particles.is_wall, s.particles.phase, 1))
 
     def shift_response(particles):
@@ -435,14 +442,3 @@ def test_a_common_shift_of_the_wall_tensions_is_neutral(variant, neutral, wall_a
         assert difference < 1e-10
     else:
         assert difference > 1e-2
-
-
-def test_variant_c_is_b_without_wall_tensions():
-    """C changes only the wall's fluid–wall stress, so at σ¹ʷ = σ²ʷ = 0 (the 90° drop of Fig. 3–5
-    and of the main job) it is variant B: the same accelerations to round-off."""
-    acc = {}
-    for variant in ("B", "C"):
-        s = sessile_drop(dx=1 / 20, wall_stress=variant)
-        acc[variant] = _accelerations_at_rest(s, s.particles, s.params)
-    assert np.max(np.abs(acc["B"])) > 1.0
-    np.testing.assert_allclose(acc["C"], acc["B"], rtol=0, atol=1e-12 * np.max(np.abs(acc["B"])))

@@ -1,4 +1,4 @@
-"""Number density, volume, density summation and the Tait equation of state (METHOD.md §2–3)."""
+"""Number density, volume, density summation and the Tait equation of state (docs/method.md §2–3)."""
 from __future__ import annotations
 
 import jax.numpy as jnp
@@ -47,7 +47,7 @@ def phase_reference_density(particles: Particles, params: Params):
 
 
 def tait_pressure(rho, rho0, params: Params, model: Model):
-    """p = p0 [(ρ/ρ0)^γ − 1] + χ (paper eq. 2), γ = 7, one p0 and χ for all phases."""
+    """p = p0 [(ρ/ρ0)^γ − 1] + χ (paper eq. 2), γ = `model.TAIT_GAMMA`, one p0 and χ for all phases."""
     return params.p0 * ((rho / rho0) ** model.gamma - 1.0) + params.chi
 
 

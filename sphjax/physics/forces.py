@@ -1,6 +1,6 @@
 """Accelerations of fluid particles: Hu & Adams (2006) pressure, viscous and surface-stress terms.
 
-For every fluid particle i, with S_i = −p_i I + Π_i the total particle stress (METHOD.md §4):
+For every fluid particle i, with S_i = −p_i I + Π_i the total particle stress (docs/method.md §4):
 
     dv_i/dt = g + (1/m_i) Σ_j (V_i² S_i + V_j² S_j) · ∇_i W_ij
                 + (1/m_i) Σ_j η̄_ij (V_i² + V_j²) F_ij v_ij ,   η̄_ij = 2 η_i η_j/(η_i + η_j)
@@ -22,7 +22,7 @@ def stress_pair_force(pairs: Pairs, stress, volume):
     """(V_i² S_i + V_j² S_j) · ∇_i W_ij of every pair, ``[N, K, d]``, for particle stresses
     ``stress[N, d, d]``. Pair terms, not their sum: `acceleration` sums them together with the
     viscous pair terms in one pass over the pairs (written as an explicit product and sum, which
-    XLA:CPU fuses with the gathers; an einsum becomes batched tiny matmuls, 1.3× slower)."""
+    XLA:CPU fuses with the gathers; an einsum becomes batched tiny matmuls, slower)."""
     a = (volume**2)[:, None, None] * stress
     a_sum = a[:, None] + pairs.gather(a)  # [N, K, d, d]
     return jnp.sum(a_sum * pairs.grad_w()[:, :, None, :], axis=-1)
@@ -40,15 +40,15 @@ def viscous_pair_force(pairs: Pairs, velocity, volume, eta, is_wall):
 
 def particle_surface_stress(pairs: Pairs, volume, image, particles: Particles, params: Params, model: Model,
                             wall=None):
-    """Π_i of every particle, ``[N, d, d]`` (METHOD.md §5, §7.2): the fluid–fluid and fluid–wall
-    CSS stresses of the model's contact-line treatment and wall-stress variant, for the walls'
+    """Π_i of every particle, ``[N, d, d]`` (docs/method.md §5, §7.2): the fluid–fluid and
+    fluid–wall CSS stresses of the model's wall treatment (`Model.contact_line`), for the walls'
     image colour ``image`` (`contact_line.image_colour`) and, with walls, their
-    `walls.wall_neighbours` ``wall``."""
+    `walls.wall_neighbours` ``wall``; "smooth_image" adds the fluid stress mirrored in the wall."""
     colour = contact_line.colour_channels(particles, image, model)
     grads = surface.colour_gradient(pairs, volume, colour)
     coefficients = contact_line.stress_coefficients(particles, image, params, model)
     stress = surface.surface_stress(grads, coefficients, eps=1e-8 / model.h)
-    if model.walls and model.wall_stress == "S":
+    if model.walls and model.contact_line == "smooth_image":
         stress = stress + walls.mirrored_wall_stress(wall, stress, particles)
     return stress
 
@@ -57,10 +57,10 @@ def acceleration(position, velocity, nbrs, particles: Particles, params: Params,
                  previous_pressure=None):
     """dv/dt of every particle (zero on walls) and the density and pressure it used.
 
-    Implements the force evaluation of METHOD.md §9 steps 3–6: density summation, EOS, wall
-    extrapolation, image phases, colour gradients and stress, then the momentum equation. With
-    surface tension and ``model.wall_pressure == "traction"`` the wall pressure is corrected
-    after the surface stress is known (`walls.traction_wall_pressure`).
+    Implements the force evaluation of docs/method.md §9 steps 3–6: density summation, EOS,
+    wall extrapolation, image colours, colour gradients and stress, then the momentum equation.
+    With surface tension and walls the wall pressure is corrected after the surface stress is
+    known (`walls.traction_wall_pressure`).
     ``previous_pressure`` (the last step's pressures) sets the wall particles' compression in
     the density sum (`density.wall_compression`); None counts walls at reference density.
     """
@@ -85,7 +85,7 @@ def acceleration(position, velocity, nbrs, particles: Particles, params: Params,
     if model.surface_tension:
         image = contact_line.image_colour(pairs, particles, model, volume.dtype, wall)
         surface_stress = particle_surface_stress(pairs, volume, image, particles, params, model, wall)
-    if surface_stress is not None and model.walls and model.wall_pressure == "traction":
+    if surface_stress is not None and model.walls:
         pressure = walls.traction_wall_pressure(wall, pressure, surface_stress, particles)
     stress = -pressure[:, None, None] * eye
     if surface_stress is not None:

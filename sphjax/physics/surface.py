@@ -1,4 +1,4 @@
-"""Colour gradients and the continuum-surface-stress (CSS) tensor, METHOD.md §5.
+"""Colour gradients and the continuum-surface-stress (CSS) tensor, docs/method.md §5.
 
 Colour gradient of particle i towards the particles j that count as phase l (paper eq. 5; the
 V_i² C_i^l term vanishes because i is not of phase l):

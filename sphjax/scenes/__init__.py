@@ -1,9 +1,11 @@
-"""Scene builders: ``sphjax.scenes.<name>(**kwargs) -> Scene``. Builders never run anything."""
+"""Scene builders: ``sphjax.scenes.<name>(*, keyword=default, ...) -> Scene``; the defaults are the
+recommended choices (shared ones in `sphjax.scenes.defaults`). Builders never run anything."""
+from . import defaults
 from .drops import periodic_drop, square_drop
 from .hydrostatic import hydrostatic_column
 from .wetting import sessile_drop, spreading_drop, symmetric_reference
 
-__all__ = ["SCENES", "get", "hydrostatic_column", "periodic_drop", "sessile_drop", "spreading_drop", "square_drop",
+__all__ = ["SCENES", "defaults", "get", "hydrostatic_column", "periodic_drop", "sessile_drop", "spreading_drop", "square_drop",
            "symmetric_reference"]
 
 SCENES = {"periodic-drop": periodic_drop, "square-drop": square_drop, "sessile-drop": sessile_drop,

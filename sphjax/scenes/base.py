@@ -2,20 +2,61 @@
 from __future__ import annotations
 
 import difflib
+import functools
+import inspect
 import math
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
 from .. import scales, validation
 from ..integrate import time_step_limits
 from ..kernels import KERNELS
-from ..model import DTYPES, Domain, Model, Params, Particles, Scales, Scene, State
+from ..model import CONTACT_LINE_TREATMENTS, DTYPES, Domain, Model, Params, Particles, Scales, Scene, State
+from . import defaults
 
-# Keywords every builder accepts on top of its own (check_kwargs lets them through; assemble
-# reads them from the builder's kwargs, so a builder need not pass them on explicitly).
-UNIVERSAL_KWARGS = {"allow_unstable_dt": False, "kernel": "quintic"}
 LATTICES = ("square", "hexagonal")
+
+
+def scene_builder(builder):
+    """Decorator of the keyword-only scene builders: an unknown keyword raises Python's
+    TypeError with the closest parameter name suggested (``did you mean 'sigma_1w'?``).
+    `inspect.signature` and `help` show the builder's own signature and defaults."""
+    names = list(inspect.signature(builder).parameters)
+
+    @functools.wraps(builder)
+    def build(*args, **kwargs):
+        for key in kwargs:
+            if key not in names:
+                close = difflib.get_close_matches(key, names, n=1)
+                hint = f"; did you mean '{close[0]}'?" if close else ""
+                raise TypeError(f"{builder.__name__}() got an unexpected keyword argument '{key}'{hint} "
+                                f"Parameters: {', '.join(names)}")
+        return builder(*args, **kwargs)
+
+    return build
+
+
+def parameters(builder) -> dict:
+    """``{name: default}`` of a scene builder's keyword-only parameters."""
+    return {name: p.default for name, p in inspect.signature(builder).parameters.items()}
+
+
+def check_dtype(dtype: str):
+    """ValueError unless ``dtype`` is one of `DTYPES` and, for float64, JAX's x64 mode is on."""
+    if dtype not in DTYPES:
+        raise ValueError(f"dtype must be one of {DTYPES}, got {dtype!r}")
+    if dtype == "float64" and not jax.config.read("jax_enable_x64"):
+        raise ValueError("dtype='float64' needs JAX's 64-bit mode, which is off: call "
+                         "jax.config.update('jax_enable_x64', True) before building the scene (or set "
+                         "JAX_ENABLE_X64=1 in the environment), or pass dtype='float32'")
+
+
+def check_choice(name: str, value, allowed):
+    """ValueError naming ``name`` unless ``value`` is one of ``allowed``."""
+    if isinstance(value, bool) or value not in allowed:
+        raise ValueError(f"{name} must be one of {tuple(allowed)}, got {value!r}")
 
 
 def lattice(lo, hi, dx: float) -> np.ndarray:
@@ -120,50 +161,40 @@ def require_range(name: str, value, lo=None, hi=None):
                          f"{hi if hi is not None else 'inf'}], got {value}")
 
 
-def check_kwargs(builder: str, given: dict, allowed):
-    """Unknown keyword -> ValueError that suggests the closest allowed name. The keywords of
-    `UNIVERSAL_KWARGS` (allow_unstable_dt, kernel) are allowed for every builder."""
-    names = set(allowed) | set(UNIVERSAL_KWARGS)
-    for key in given:
-        if key not in names:
-            close = difflib.get_close_matches(key, sorted(names), n=1)
-            hint = f"; did you mean '{close[0]}'?" if close else ""
-            raise ValueError(f"{builder}: unknown parameter '{key}'{hint} Allowed: {', '.join(sorted(names))}")
-    if "allow_unstable_dt" in given and not isinstance(given["allow_unstable_dt"], (bool, np.bool_)):
-        raise TypeError(f"{builder}: allow_unstable_dt must be True or False, got {given['allow_unstable_dt']!r}")
-
-
-def assemble(*, name: str, kwargs: dict, position, phase, is_wall, domain: Domain, dx: float,
+def assemble(*, name: str, kwargs: dict | None = None, position, phase, is_wall, domain: Domain, dx: float,
              h_factor: float, rho0, eta, sigma: np.ndarray, gravity, length: float,
              height: float = 0.0, u_max: float | None = None, delta: float = 0.01,
              chi_factor: float = 4.0, chi: float | None = None, sound_speed: float | None = None,
-             dt: float | None = None, dt_factor: float = 1.0, dtype: str = "float64",
-             contact_line: str = "none", wall_stress: str = "S", wall_pressure: str = "traction",
-             wall_average: str = "shepard", wall_mirror=None, no_slip: bool = True,
-             info: dict | None = None, allow_unstable_dt: bool | None = None, walls=None) -> Scene:
+             dt: float | None = None, dt_factor: float = 1.0, dtype: str = defaults.DTYPE,
+             kernel: str = defaults.KERNEL, contact_line: str = defaults.CONTACT_LINE, wall_mirror=None,
+             no_slip: bool = defaults.NO_SLIP, info: dict | None = None, allow_unstable_dt: bool = False,
+             walls=None, observables: tuple = ()) -> Scene:
     """Build a `Scene` from particles and physical data, choosing c, p0, χ and Δt by the
-    documented rules (`sphjax.scales`, `sphjax.integrate.time_step_limits`) unless given. The
-    kernel (`Model.kernel`) is the builder's ``kernel`` keyword (`UNIVERSAL_KWARGS`).
+    documented rules (`sphjax.scales`, `sphjax.integrate.time_step_limits`) unless given.
+    ``kwargs`` are the builder's keyword values, kept in ``info["kwargs"]`` for people and files.
+    ``contact_line`` and ``no_slip`` are wall options: a scene without wall particles ignores
+    them (its `Model` carries None). ``walls``: the `geometry.Walls` of the solid;
+    ``observables``: names in `observables.SHAPE_OBSERVABLES` that a run records.
 
     Validates what every scene is made of (ValueError / TypeError naming the parameter):
     positive dx, h_factor, densities, viscosities, δ, dt, dt_factor, sound speed; χ >= 0; σ >= 0
     (each entry named, e.g. sigma_12); every fluid phase non-empty; all particles inside the box
     and no two closer than dx/2 (`validation.check_positions`, O(N log N)); ``wall_mirror``
     (``[N_w, d]``, each wall particle's vector to its mirror point, `Particles`) given and nonzero
-    for wall_average="mirror"; and dt not above the
-    stable time step ``info["dt_stable"]`` (the smallest of the criteria) unless
-    ``allow_unstable_dt=True`` (None: taken from the builder's ``kwargs``, default False).
+    for contact_line="smooth_image"; float64 only with JAX's x64 mode on (`check_dtype`); and dt not
+    above the stable time step ``scales.dt_stable`` (the smallest of the criteria) unless
+    ``allow_unstable_dt=True``.
 
     ``info`` gets, besides the builder's own entries: name, kwargs, sound_speed (max c), dt_limits,
     dt_stable, allow_unstable_dt, n_fluid, n_wall, delta, length, velocity_scale (the U the sound
     speed was chosen for, at least (|g| max(H, L))^(1/2); `sphjax.failures` bounds the kinetic
     energy with it).
     """
-    if allow_unstable_dt is None:
-        allow_unstable_dt = kwargs.get("allow_unstable_dt", UNIVERSAL_KWARGS["allow_unstable_dt"])
-    kernel = kwargs.get("kernel", UNIVERSAL_KWARGS["kernel"])
-    if kernel not in KERNELS:
-        raise ValueError(f"{name}: kernel must be one of {KERNELS}, got {kernel!r}")
+    check_dtype(dtype)
+    check_choice("kernel", kernel, KERNELS)
+    check_choice("contact_line", contact_line, CONTACT_LINE_TREATMENTS)
+    if not isinstance(no_slip, (bool, np.bool_)):
+        raise TypeError(f"{name}: no_slip must be True or False, got {no_slip!r}")
     if not isinstance(allow_unstable_dt, (bool, np.bool_)):
         raise TypeError(f"{name}: allow_unstable_dt must be True or False, got {allow_unstable_dt!r}")
     require_positive(dx=dx, h_factor=h_factor, rho0=rho0, eta=eta, dt=dt, dt_factor=dt_factor,
@@ -171,8 +202,6 @@ def assemble(*, name: str, kwargs: dict, position, phase, is_wall, domain: Domai
     require_range("chi", chi, lo=0.0)
     require_range("chi_factor", chi_factor, lo=0.0)
     require_range("height", height, lo=0.0)
-    if dtype not in DTYPES:
-        raise ValueError(f"dtype must be one of {DTYPES}, got {dtype!r}")
     rho0, eta = list(np.atleast_1d(_as_floats("rho0", rho0))), list(np.atleast_1d(_as_floats("eta", eta)))
     dim, P = domain.dim, len(rho0)
     if len(eta) != P:
@@ -203,7 +232,7 @@ def assemble(*, name: str, kwargs: dict, position, phase, is_wall, domain: Domai
     p0 = scales.reference_pressure(rho0, speeds)
     if chi is None:
         chi = scales.background_pressure(sigma_max, dx, length, max(rho0), g_mag, height, h_factor, chi_factor)
-    c_max = math.sqrt(7.0 * p0 / min(rho0))
+    c_max = scales.sound_speed(p0, min(rho0))
     limits = time_step_limits(h, c_max, u_max, max(e / r for e, r in zip(eta, rho0)), g_mag, sigma_max, min(rho0))
     dt_stable = min(limits.values())
     which = "dt" if dt is not None else "dt_factor"
@@ -218,23 +247,23 @@ def assemble(*, name: str, kwargs: dict, position, phase, is_wall, domain: Domai
     ftype = jnp.float64 if dtype == "float64" else jnp.float32
     rho_of = np.where(is_wall, rho0[0], np.asarray(rho0)[np.clip(phase, 0, P - 1)])
     mass = rho_of * dx**dim
-    model = Model(dim=dim, n_phases=P, dx=dx, h=h, domain=domain, walls=bool(is_wall.any()),
-                  gravity=g_mag > 0, surface_tension=sigma_max > 0, contact_line=contact_line,
-                  wall_stress=wall_stress, wall_pressure=wall_pressure, wall_average=wall_average,
-                  no_slip=no_slip, dtype=dtype, kernel=kernel)
+    has_walls = bool(is_wall.any())
+    model = Model(dim=dim, n_phases=P, dx=dx, h=h, domain=domain, walls=has_walls, gravity=g_mag > 0,
+                  surface_tension=sigma_max > 0, contact_line=contact_line if has_walls else None,
+                  no_slip=bool(no_slip) if has_walls else None, dtype=dtype, kernel=kernel)
     n = len(phase)
     state = State(position=jnp.asarray(position, ftype), velocity=jnp.zeros((n, dim), ftype),
                   acceleration=jnp.zeros((n, dim), ftype), density=jnp.asarray(rho_of, ftype),
                   pressure=jnp.full((n,), chi, ftype), time=jnp.zeros((), ftype))
     if wall_mirror is not None:
         wall_mirror = np.asarray(_as_floats("wall_mirror", wall_mirror))
-    validation.check_wall_mirror(wall_mirror, int(is_wall.sum()), dim, wall_average)
+    validation.check_wall_mirror(wall_mirror, int(is_wall.sum()), dim, model.contact_line)
     particles = Particles.of(phase=phase, mass=jnp.asarray(mass, ftype), is_wall=is_wall, wall_mirror=wall_mirror)
     params = Params(sigma=jnp.asarray(sigma, ftype), rho0=jnp.asarray(rho0, ftype), eta=jnp.asarray(eta, ftype),
                     p0=jnp.asarray(p0, ftype), chi=jnp.asarray(chi, ftype), gravity=jnp.asarray(g, ftype),
                     dt=jnp.asarray(dt, ftype))
     velocity_scale = max(u_max, math.sqrt(g_mag * max(height, length)))
-    meta = {"name": name, "kwargs": dict(kwargs), "sound_speed": c_max, "dt_limits": limits,
+    meta = {"name": name, "kwargs": dict(kwargs or {}), "sound_speed": c_max, "dt_limits": limits,
             "dt_stable": dt_stable, "allow_unstable_dt": bool(allow_unstable_dt),
             "n_fluid": int((~is_wall).sum()), "n_wall": int(is_wall.sum()), "delta": float(delta),
             "length": float(length), "velocity_scale": float(velocity_scale)}
@@ -243,7 +272,7 @@ def assemble(*, name: str, kwargs: dict, position, phase, is_wall, domain: Domai
                           length=float(length), dt_limits={k: float(v) for k, v in limits.items()}, dt_stable=float(dt_stable),
                           allow_unstable_dt=bool(allow_unstable_dt))
     return Scene(state=state, particles=particles, params=params, model=model, info=meta, walls=walls,
-                 scales=scene_scales, observables=tuple(meta.get("observables", {})))
+                 scales=scene_scales, observables=tuple(observables))
 
 
 def sigma_matrix(n_phases: int, walls: bool, **named) -> np.ndarray:

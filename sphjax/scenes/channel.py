@@ -1,4 +1,4 @@
-"""The walled channel all wall scenes stand in (METHOD.md §6).
+"""The walled channel all wall scenes stand in (docs/method.md §6).
 
 A fluid region ``0 <= x < box_width`` (periodic in x), ``0 <= y < box_height`` on the lattice of
 spacing ``dx`` (points at cell centres), a bottom wall whose surface is ``y = 0`` (wall rows at

@@ -1,5 +1,5 @@
 """A hydrostatic column: one fluid at rest in a closed, full channel under gravity
-(METHOD.md §6, §11 item 5), the check of the wall pressure's body-force term."""
+(docs/method.md §6), the check of the wall pressure's body-force term."""
 from __future__ import annotations
 
 import math
@@ -8,7 +8,9 @@ import jax.numpy as jnp
 import numpy as np
 from scipy import optimize
 
-from .base import assemble, check_kwargs, require_positive, sigma_matrix
+from . import defaults as D
+from .base import assemble, check_choice, check_dtype, require_positive, scene_builder, sigma_matrix
+from ..model import CONTACT_LINE_TREATMENTS
 from .channel import walled_channel
 
 __all__ = ["hydrostatic_column"]
@@ -45,44 +47,41 @@ def _hydrostatic_profile(n_rows: int, dx: float, rho0: float, p0: float, g: floa
     return y, rho, rho_b, (a - b * H) ** (1 / e)
 
 
-def hydrostatic_column(**kwargs):
-    """One fluid at rest in a closed, completely filled channel under gravity (METHOD.md §11 item 5).
+@scene_builder
+def hydrostatic_column(*, depth=1.0, box_width=0.5, g=1.0, rho=D.DENSITY, eta=D.VISCOSITY, dx=1 / 20,
+                       h_factor=D.H_FACTOR, start="hydrostatic", contact_line=D.CONTACT_LINE, no_slip=D.NO_SLIP,
+                       kernel=D.KERNEL, dtype=D.DTYPE, dt=None, dt_factor=D.DT_FACTOR, chi=None,
+                       chi_factor=D.CHI_FACTOR, sound_speed=None, delta=D.DELTA, allow_unstable_dt=False):
+    """One fluid at rest in a closed, completely filled channel under gravity.
 
-    Keywords (defaults):
-      depth=1.0        H: the fluid fills 0 <= y < H; walls (ceil(3 h_factor) rows) below y = 0 and above y = H;
-      box_width=0.5    periodic width (a whole number of dx, > 6 h);
-      g=1.0            gravity (0, −g) (>= 0);
-      rho=1.0, eta=0.1 density and viscosity of the single phase;
-      dx=1/20, h_factor=1.0, no_slip=True, wall_average="shepard" (or "mirror", `Model.wall_average`),
-      dtype="float64", dt=None, dt_factor=1.0, chi=None (rule: ρ g H), chi_factor=4.0, sound_speed=None,
-      delta=0.01;
-      start="hydrostatic"   fluid rows placed at the heights of the hydrostatic balance of the Tait
-                            EOS (`_hydrostatic_profile`, density varying by ≈ ρgH/(γ p0) ≈ δ over
-                            the column), wall particles on the lattice with the pressure of the
-                            fluid beside them, so the column starts at rest close to equilibrium; or "uniform"
-                            (the plain lattice: it is then compressed by gravity and rings with the
-                            acoustic period 2H/c, damped only by viscosity).
+    depth        H: the fluid fills 0 <= y < H; walls (ceil(3 h_factor) rows) below y = 0 and above H.
+    box_width    periodic width (a whole number of dx, > 6 h).
+    g            gravity (0, −g), >= 0.
+    rho, eta     density and dynamic viscosity of the single phase.
+    start        "hydrostatic": fluid rows at the heights of the hydrostatic balance of the Tait
+                 EOS (`_hydrostatic_profile`), wall particles on the lattice with the pressure of
+                 the fluid beside them, so the column starts at rest close to equilibrium; or
+                 "uniform": the plain lattice, which gravity then compresses and which rings with
+                 the acoustic period 2H/c, damped only by viscosity.
+    contact_line   the wall treatment (`sphjax.Model`); without a surface stress only its wall
+                 average matters: around the mirror points ("smooth_image") or the wall particles.
+    The other parameters are those of `sessile_drop`; the hydrostatic rules of the sound speed
+    and χ use the height H.
 
-    There is no free surface (sphjax has no free-surface treatment): the box is closed and full, so
-    the pressure level is set by mass conservation, not by a surface. The mean density stays ρ0,
-    so p ≈ χ at mid-depth and p_top ≈ χ − ρ g H/2, p_bottom ≈ χ + ρ g H/2 (to first order in
-    ρgH/p0; the exact values of the initial profile are in ``info["theory"]``). Check the slope
-    dp/dy = −ρ g and the linearity of the profile, not an absolute p(top).
-
-    ``info``: "wall_y" (0.0), "lid_y" (depth), "depth", "g", "wall_rows", "theory" with "pressure_slope" (−ρ0 g),
-    "p_top", "p_bottom", "rho_top", "rho_bottom" (exact Tait–hydrostatic values of the balance the
-    start uses), "t_end" (1.0).
+    There is no free surface: the box is closed and full, so the pressure level is set by mass
+    conservation. The mean density stays ρ0, so p ≈ χ at mid-depth and p ≈ χ ∓ ρ g H/2 at the
+    top and bottom; check the slope dp/dy = −ρ g and the linearity of the profile.
+    ``info``: "depth", "g", "wall_rows", "start", "t_end", "theory" with "pressure_slope" (−ρ g),
+    "p_top", "p_bottom", "rho_top", "rho_bottom" (the exact Tait–hydrostatic values of the start).
     """
-    allowed = dict(depth=1.0, box_width=0.5, g=1.0, rho=1.0, eta=0.1, dx=1 / 20, h_factor=1.0, no_slip=True,
-                   wall_average="shepard", dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0, sound_speed=None,
-                   delta=0.01, start="hydrostatic")
-    check_kwargs("hydrostatic_column", kwargs, allowed)
-    kw = dict(allowed, **kwargs)
+    kw = dict(locals())
     require_positive(depth=kw["depth"], box_width=kw["box_width"], rho=kw["rho"], eta=kw["eta"], dx=kw["dx"],
                      h_factor=kw["h_factor"], delta=kw["delta"])
     g = kw["g"]
     if not (math.isfinite(g) and g >= 0):
         raise ValueError(f"hydrostatic_column: g must be a finite number >= 0, got {g}")
+    check_dtype(kw["dtype"])
+    check_choice("contact_line", contact_line, CONTACT_LINE_TREATMENTS)
     if kw["start"] not in ("hydrostatic", "uniform"):
         raise ValueError(f"hydrostatic_column: start must be 'hydrostatic' or 'uniform', got {kw['start']!r}")
     dx, depth = kw["dx"], kw["depth"]
@@ -93,12 +92,12 @@ def hydrostatic_column(**kwargs):
     is_wall = np.arange(len(position)) >= n_f
     phase = np.where(is_wall, 1, 0)
     scene = assemble(
-        name="hydrostatic_column", kwargs=kwargs, position=position, phase=phase, is_wall=is_wall,
+        name="hydrostatic_column", kwargs=kw, position=position, phase=phase, is_wall=is_wall,
         domain=channel.domain,
         dx=dx, h_factor=kw["h_factor"], rho0=[kw["rho"]], eta=[kw["eta"]], sigma=sigma_matrix(1, True),
         gravity=(0.0, -g), length=depth, height=depth, delta=kw["delta"], chi_factor=kw["chi_factor"],
         chi=kw["chi"], sound_speed=kw["sound_speed"], dt=kw["dt"], dt_factor=kw["dt_factor"], dtype=kw["dtype"],
-        no_slip=kw["no_slip"], wall_average=kw["wall_average"],
+        kernel=kernel, contact_line=contact_line, no_slip=no_slip, allow_unstable_dt=allow_unstable_dt,
         wall_mirror=channel.wall_mirror, walls=channel.surfaces)
     rho0, p0, chi = kw["rho"], float(scene.params.p0), float(scene.params.chi)
     gamma = scene.model.gamma

@@ -1,5 +1,5 @@
-"""Drops on a wall: the paper's static drop and its gravity-spreading drop (METHOD.md §7,
-§10.2–10.4), in the walled channel of `sphjax.scenes.channel`, and the free drop that is the
+"""Drops on a wall: the paper's static drop and its gravity-spreading drop (docs/method.md §7,
+§10), in the walled channel of `sphjax.scenes.channel`, and the free drop that is the
 90° static drop's symmetric reference (Fig. 5).
 
 Wall particles have phase P (= the number of fluid phases), ``is_wall`` True, zero velocity;
@@ -13,20 +13,16 @@ import math
 import numpy as np
 
 from .. import theory
-from .base import UNIVERSAL_KWARGS, assemble, check_kwargs, check_lattice, require_positive, sigma_matrix
+from ..model import CONTACT_LINE_TREATMENTS
+from . import defaults as D
+from .base import check_choice, check_dtype, check_lattice, assemble, require_positive, scene_builder, sigma_matrix
 from .channel import Channel, walled_channel
-from .drops import patch_drop, periodic_drop
+from .drops import SQUARE_DROP_DEFAULTS, patch_drop, periodic_drop
 
 __all__ = ["sessile_drop", "spreading_drop", "symmetric_reference", "START_SHAPES"]
 
 START_SHAPES = ("rectangle", "tall", "flat", "cap")
-
-# Keywords shared by the two drop builders (values are the sessile-drop defaults).
-_DROP_COMMON = dict(sigma_12=1.0, sigma_1w=0.0, sigma_2w=0.0, dx=1 / 30, h_factor=1.0,
-                    rho_drop=1.0, rho_ambient=1.0, eta_drop=0.1, eta_ambient=0.1,
-                    contact_line="smooth_image", wall_stress="S", wall_pressure="traction",
-                    wall_average="shepard", no_slip=True, dtype="float64", dt=None, dt_factor=1.0,
-                    chi=None, chi_factor=4.0, sound_speed=None, delta=0.01, lattice="square")
+SHAPE_OBSERVABLES = ("contact_angle", "drop_height", "base_width")  # what a run of a drop on a wall records
 
 
 def _validate_sigmas(builder: str, sigma_12: float, sigma_1w: float, sigma_2w: float) -> float:
@@ -60,26 +56,28 @@ def _common_checks(builder: str, kw: dict):
     require_positive(dx=kw["dx"], h_factor=kw["h_factor"], rho_drop=kw["rho_drop"],
                      rho_ambient=kw["rho_ambient"], eta_drop=kw["eta_drop"], eta_ambient=kw["eta_ambient"],
                      delta=kw["delta"])
+    check_dtype(kw["dtype"])
     check_lattice(builder, kw["lattice"])
+    check_choice("contact_line", kw["contact_line"], CONTACT_LINE_TREATMENTS)
     return _validate_sigmas(builder, kw["sigma_12"], kw["sigma_1w"], kw["sigma_2w"])
 
 
-def _assemble_drop(name: str, kwargs: dict, kw: dict, channel: Channel, in_drop, *, gravity,
-                   length: float, height: float, info: dict):
+def _assemble_drop(name: str, kw: dict, channel: Channel, in_drop, *, gravity, length: float, height: float,
+                   info: dict):
     position = np.concatenate([channel.fluid, channel.walls])
     n_f = len(channel.fluid)
     phase = np.concatenate([np.where(in_drop, 0, 1), np.full(len(channel.walls), 2)])
     is_wall = np.arange(len(position)) >= n_f
     sigma = sigma_matrix(2, True, sigma_12=kw["sigma_12"], sigma_1w=kw["sigma_1w"], sigma_2w=kw["sigma_2w"])
     return assemble(
-        name=name, kwargs=kwargs, position=position, phase=phase, is_wall=is_wall, domain=channel.domain,
+        name=name, kwargs=kw, position=position, phase=phase, is_wall=is_wall, domain=channel.domain,
         dx=kw["dx"], h_factor=kw["h_factor"], rho0=[kw["rho_drop"], kw["rho_ambient"]],
         eta=[kw["eta_drop"], kw["eta_ambient"]], sigma=sigma, gravity=gravity, length=length,
         height=height, delta=kw["delta"], chi_factor=kw["chi_factor"], chi=kw["chi"],
         sound_speed=kw["sound_speed"], dt=kw["dt"], dt_factor=kw["dt_factor"], dtype=kw["dtype"],
-        contact_line=kw["contact_line"], wall_stress=kw["wall_stress"], wall_pressure=kw["wall_pressure"],
-        wall_average=kw["wall_average"], wall_mirror=channel.wall_mirror, walls=channel.surfaces,
-        no_slip=kw["no_slip"], info=info)
+        kernel=kw["kernel"], contact_line=kw["contact_line"], wall_mirror=channel.wall_mirror,
+        walls=channel.surfaces, no_slip=kw["no_slip"], allow_unstable_dt=kw["allow_unstable_dt"], info=info,
+        observables=SHAPE_OBSERVABLES)
 
 
 def _shape_observables() -> dict:
@@ -127,76 +125,40 @@ def _cap_mask(fluid, centre_x: float, cap: dict):
     return (fluid[:, 0] - centre_x) ** 2 + (fluid[:, 1] - cap["centre_height"]) ** 2 < cap["R"] ** 2
 
 
-def sessile_drop(**kwargs):
-    """The paper's static case: a rectangle of phase 1 on a flat wall relaxing to a circular cap.
+@scene_builder
+def sessile_drop(*, width=1.0, height=0.5, start="rectangle", box_width=2.0, box_height=1.0, sigma_12=D.SIGMA,
+                 sigma_1w=0.0, sigma_2w=0.0, dx=1 / 30, h_factor=D.H_FACTOR, rho_drop=D.DENSITY,
+                 rho_ambient=D.DENSITY, eta_drop=D.VISCOSITY, eta_ambient=D.VISCOSITY,
+                 contact_line=D.CONTACT_LINE, no_slip=D.NO_SLIP, lattice=D.LATTICE, kernel=D.KERNEL,
+                 dtype=D.DTYPE, dt=None, dt_factor=D.DT_FACTOR, chi=None, chi_factor=D.CHI_FACTOR,
+                 sound_speed=None, delta=D.DELTA, allow_unstable_dt=False):
+    """The paper's static case: a drop of phase 1 on a flat wall relaxing to a circular cap.
 
-    Keywords (defaults):
-      width=1.0, height=0.5   the rectangle (450 particles at dx = 1/30);
-      start="rectangle"       or "tall" (width/2 × 2·height) or "flat" (2·width × height/2):
-                              same area, used to approach the equilibrium angle from both sides
-                              (a height that is not a whole number of rows gets a partial,
-                              centred top row so that the particle count stays the same);
-                              or "cap": the equilibrium circular cap of the Young angle with the
-                              rectangle's area (`_cap_mask`), a start at rest in its final shape,
-                              so that whatever moves is driven by the method, not by the relaxation;
-      box_width=2.0           periodic width of the channel (a whole number of dx);
-      box_height=1.0          fluid region 0 <= y < box_height (a whole number of dx), top wall above.
-                              The smallest box that holds the rectangle start and the caps of
-                              60°–120°: at 90° the 3 × 1.5 box gives the same angle to 0.05° at
-                              twice the cost. A wetting cap is 1.56 wide at 60° and creeps on
-                              longer; the experiments use box_width=3.0, box_height=1.5, which the
-                              tall and flat starts also need;
-      sigma_12=1.0, sigma_1w=0.0, sigma_2w=0.0   surface tensions (>= 0, sigma_12 > 0,
-                              |sigma_2w − sigma_1w| < sigma_12; Young: cos θ = (σ²ʷ − σ¹ʷ)/σ¹²);
-      dx=1/30, h_factor=1.0   spacing and h/dx (walls have ceil(3 h_factor) rows);
-      rho_drop=1.0, rho_ambient=1.0, eta_drop=0.1, eta_ambient=0.1;
-      contact_line="smooth_image"   the wall particles' colour is the mean colour of their
-                              fluid neighbours (continuous: least pinning, usable gradients);
-                              "image" is the paper's (the phase of the nearest fluid particle),
-                              "none" the original Hu & Adams method (experiments/README.md);
-      wall_stress="S"         which surface stress wall particles carry: "0", "A", "B"
-                              (METHOD.md §7.2), "C" or "S" (`Model.wall_stress`);
-      wall_pressure="traction"  or "adami" (`Model.wall_pressure`: whether the wall pressure
-                              makes the normal traction continuous, with the surface stress);
-      wall_average="mirror"   the walls' pressure, ghost velocity, stress and colour from the
-                              fluid around each wall particle's mirror point in the wall surface,
-                              or "shepard", from the fluid around the wall particle itself
-                              (`Model.wall_average`; the mirror point keeps the 90° contact line
-                              10⁴× quieter than the original method at Δx = 1/20 — 64× at 1/30
-                              over t ∈ [30, 40] and 30× at 1/40 over t ∈ [12, 16], where bursts
-                              recur (a sideways mode growing from round-off; chi_factor=16:
-                              980–1 690× for three drops at 1/30, 300× at 1/40, but 2 400× at
-                              1/20 and the 90° angle 0.8°–1.7° high), as quiet as a
-                              free drop with no wall — and the angles at 60°, 90°, 120° within 1°
-                              of Young at Δx = 1/20, 1/30 and 1/40, experiments/README.md);
-      no_slip=True            no-slip (True) or free-slip walls;
-      lattice="square"        or "hexagonal": fluid and walls on one hexagonal lattice, rows
-                              parallel to the wall (`scenes.channel`; the box is then the
-                              nearest whole number of columns and rows, and the start block
-                              the particles with |x − centre| < width/2, y < height);
-      kernel="quintic"        or "wendland_c4" (`Model.kernel`). With the hexagonal lattice the
-                              free drop comes to rest, and so does this drop from start="cap"
-                              with the image method (90°: KE 9.6·10⁻²⁴ over t ≥ 30 at Δx = 1/30;
-                              from the rectangle 2.3·10⁻⁷ at 1/20, 8.1·10⁻⁹ at 1/30 but at
-                              92.1°; at 60° noisy, 1–3·10⁻⁵; and it pins the contact line,
-                              advancing and receding starts ending 7–8° apart:
-                              experiments/README.md);
-      dtype="float64", dt=None (from the criteria), dt_factor=1.0, chi=None, chi_factor=4.0,
-      sound_speed=None, delta=0.01 (admissible density variation for the sound speed).
+    width, height  the start rectangle, standing on the wall y = 0 in the middle of the box.
+    start        "rectangle"; "tall" (width/2 × 2 height) or "flat" (2 width × height/2), the same
+                 area, to approach the equilibrium angle from either side; or "cap", the
+                 equilibrium cap of the Young angle with the rectangle's area (a start at rest).
+    box_width    periodic width of the channel; box_height  the fluid's height, with a wall below
+                 y = 0 and one above y = box_height (both a whole number of dx).
+    sigma_12, sigma_1w, sigma_2w   surface tensions, Young: cos θ = (σ²ʷ − σ¹ʷ)/σ¹² (θ in the drop).
+    dx, h_factor   particle spacing and h/dx (the walls have ceil(3 h_factor) rows).
+    rho_drop, rho_ambient, eta_drop, eta_ambient   densities and dynamic viscosities.
+    contact_line   the wall treatment (`sphjax.Model`): "smooth_image" (recommended), "image"
+                 (the paper's image phase) or "original" (Hu & Adams 2006).
+    no_slip      no-slip (True) or free-slip walls.
+    lattice      "square" or "hexagonal" (fluid and walls on one hexagonal lattice, rows parallel
+                 to the wall; the box is then the nearest whole number of columns and rows).
+    kernel       "quintic" or "wendland_c4" (`sphjax.kernels`).
+    dtype        "float64" (needs jax_enable_x64) or "float32".
+    dt, dt_factor, allow_unstable_dt   the time step (None: dt_factor × the stable one).
+    chi, chi_factor, sound_speed, delta   background pressure and sound speed (None: the rules
+                 of `sphjax.scales`, for the density variation delta and the cap radius).
 
-    ``info``: "wall_y" (0.0), "lid_y" (box_height, the top wall's surface; `sphjax.failures` flags
-    fluid particles beyond either surface), "area" (n_drop dx²), "n_drop", "young_angle" (degrees),
-    "theory" (`theory.circular_cap(area, young_angle)`), "centre_x" (initial drop centre,
-    box_width/2 up to dx/2 when the column counts' parities differ), "t_end" (7.0: at the
-    default Δx = 1/30 the 90° drop's angle has then settled to 90.08°, steady to 0.1°), "wall_rows", "start",
-    "start_size" (the start's width and height), and "observables"
-    (contact_angle, drop_height, base_width from `sphjax.drop_shape`, recorded by `simulate`).
-    The length scale for the sound speed and χ is the cap radius.
+    ``info``: "area", "n_drop", "young_angle" (degrees), "theory" (`theory.circular_cap`),
+    "centre_x", "t_end", "wall_rows", "start", "start_size". Runs record contact_angle,
+    drop_height and base_width. The options compared: docs/options.md, experiments/README.md.
     """
-    allowed = dict(_DROP_COMMON, wall_average="mirror", width=1.0, height=0.5, start="rectangle", box_width=2.0,
-                   box_height=1.0)
-    check_kwargs("sessile_drop", kwargs, allowed)
-    kw = dict(allowed, **kwargs)
+    kw = dict(locals())
     young = _common_checks("sessile_drop", kw)
     require_positive(width=kw["width"], height=kw["height"], box_width=kw["box_width"], box_height=kw["box_height"])
     start = kw["start"]
@@ -236,8 +198,8 @@ def sessile_drop(**kwargs):
             "young_angle": young, "theory": cap,
             "centre_x": centre_x, "t_end": 7.0, "wall_rows": channel.rows, "start": start,
             "start_size": (w, hgt), "observables": _shape_observables()}
-    return _assemble_drop("sessile_drop", kwargs, kw, channel, in_drop, gravity=(0.0, 0.0),
-                          length=cap["R"], height=0.0, info=info)
+    return _assemble_drop("sessile_drop", kw, channel, in_drop, gravity=(0.0, 0.0), length=cap["R"], height=0.0,
+                          info=info)
 
 
 # the sessile drop's keywords that its symmetric reference shares (sigma_12 becomes periodic_drop's sigma)
@@ -269,15 +231,15 @@ def symmetric_reference(sessile, box=2.0, start="circle"):
     if abs(young - 90.0) > 1e-9:
         raise ValueError(f"symmetric_reference: defined only for a 90° sessile drop (sigma_1w == sigma_2w); "
                          f"this one's Young angle is {young:.4g}°")
-    given = {**_DROP_COMMON, **UNIVERSAL_KWARGS, **sessile.info["kwargs"]}
+    given = sessile.info["kwargs"]
     shared = {k: given[k] for k in _SHARED_WITH_FREE_DROP}
     radius = math.sqrt(2.0 * sessile.info["area"] / math.pi)
     if start == "circle" or sessile.info["start"] == "cap":
         scene = periodic_drop(radius=radius, box=box, sigma=given["sigma_12"], **shared)
     else:
         width, height = sessile.info["start_size"]
-        scene = patch_drop(dict(side=width, height=2.0 * height, box=box, sigma=given["sigma_12"], **shared),
-                           length=radius)
+        scene = patch_drop(dict(SQUARE_DROP_DEFAULTS, side=width, height=2.0 * height, box=box, sigma=given["sigma_12"],
+                                **shared), length=radius)
     scene.info["reference_of"] = "sessile_drop"
     return scene
 
@@ -285,38 +247,31 @@ def symmetric_reference(sessile, box=2.0, start="circle"):
 # ----------------------------------------------------------------------------- spreading drop
 
 
-def spreading_drop(**kwargs):
+@scene_builder
+def spreading_drop(*, radius=1.0, eotvos=1.0, box_width=8.0, box_height=2.0, sigma_12=D.SIGMA, sigma_1w=1.0,
+                   sigma_2w=1.0, dx=1 / 30, h_factor=D.H_FACTOR, rho_drop=D.DENSITY, rho_ambient=0.1,
+                   eta_drop=D.VISCOSITY, eta_ambient=D.VISCOSITY, contact_line=D.CONTACT_LINE, no_slip=D.NO_SLIP,
+                   lattice=D.LATTICE, kernel=D.KERNEL, dtype=D.DTYPE, dt=None, dt_factor=D.DT_FACTOR, chi=None,
+                   chi_factor=D.CHI_FACTOR, sound_speed=None, delta=D.DELTA, allow_unstable_dt=False):
     """The paper's gravity case: a semicircle of phase 1 on a wall flattening under gravity.
 
-    Keywords (defaults):
-      radius=1.0              R0 of the initial semicircle (centred on box_width/2, on y = 0);
-      eotvos=1.0              Eo = Δρ g R0²/σ¹², Δρ = rho_drop − rho_ambient; gravity is (0, −g) with
-                              g = Eo σ¹²/(Δρ R0²). The paper writes ρ_L (its eq. 9); with a dense
-                              ambient the buoyancy-corrected Δρ is the right density, because the
-                              ambient's hydrostatic pressure pushes back on the drop. Eo = 0: no gravity;
-      box_width=8.0, box_height=2.0   the channel (periodic in x, walls at y = 0 and y = box_height);
-      rho_drop=1.0, rho_ambient=0.1   (rho_drop > rho_ambient is required when eotvos > 0);
-      sigma_12=1.0, sigma_1w=1.0, sigma_2w=1.0   (θ = 90°, as in the paper);
-      dx=1/30, h_factor=1.0, eta_drop=0.1, eta_ambient=0.1, contact_line="smooth_image", wall_stress="S",
-      wall_pressure="traction", wall_average="shepard", no_slip=True, dtype="float64", dt=None, dt_factor=1.0, chi=None, chi_factor=4.0,
-      sound_speed=None, delta=0.01, lattice="square", kernel="quintic" — as in `sessile_drop`
-      (Fig. 7's results are the square lattice's). wall_average="mirror" (the sessile
-      drop's default) gives e/e₀ within 0.2 % of "shepard" up to Eo = 10 and closer to the exact
-      drop at Eo = 20 (+0.3 % against +1.5 %; Fig. 7, experiments/README.md); the default stays
-      "shepard", the average the committed spreading results were made with.
+    radius       R0 of the start semicircle, centred on the wall y = 0 in the middle of the box.
+    eotvos       Eo = Δρ g R0²/σ¹², Δρ = rho_drop − rho_ambient: gravity is (0, −g) with
+                 g = Eo σ¹²/(Δρ R0²); Eo = 0: no gravity. (The paper writes ρ_L; with a dense
+                 ambient the buoyancy-corrected Δρ is the density of the exact solution.)
+    box_width, box_height   the channel (periodic in x, walls below y = 0 and above box_height).
+    rho_drop, rho_ambient   rho_drop > rho_ambient when eotvos > 0.
+    sigma_12, sigma_1w, sigma_2w   surface tensions (the paper's σ¹ʷ = σ²ʷ: θ = 90°).
+    The other parameters are those of `sessile_drop`; the hydrostatic rules of the sound speed
+    and χ use the height box_height.
 
-    The hydrostatic criteria (sound speed, χ) use the height box_height.
-    ``info``: "wall_y" (0.0), "lid_y" (box_height), "area" (n_drop dx²), "n_drop", "radius", "radius_discrete"
-    (√(2 area/π)), "eotvos", "g", "young_angle", "centre_x", "t_end" (10.0, a guess — check
-    that the height has settled: at Eo = 10 and 20, R0 = 20 Δx, it needs about 20), "wall_rows",
-    "observables", and "theory":
-    `theory.sessile_drop_2d(eotvos, young, R0)` (keys height, half_width, apex_curvature, area)
-    for Eo > 0, the circular cap of area π R0²/2 for Eo = 0; plus "e0", the paper's eq. 10 height.
+    ``info``: "area", "n_drop", "radius", "radius_discrete" (√(2 area/π)), "eotvos", "g",
+    "young_angle", "centre_x", "t_end", "wall_rows", "theory" (`theory.sessile_drop_2d` for
+    Eo > 0, the circular cap for Eo = 0) and "e0" (the paper's eq. 10 height). Runs record
+    contact_angle, drop_height and base_width. Check that the height has settled: heavy drops
+    need longer than ``info["t_end"]`` (experiments/README.md, "Fig. 7").
     """
-    allowed = dict(_DROP_COMMON, radius=1.0, eotvos=1.0, box_width=8.0, box_height=2.0,
-                   rho_ambient=0.1, sigma_1w=1.0, sigma_2w=1.0)
-    check_kwargs("spreading_drop", kwargs, allowed)
-    kw = dict(allowed, **kwargs)
+    kw = dict(locals())
     young = _common_checks("spreading_drop", kw)
     radius, eotvos = kw["radius"], kw["eotvos"]
     box_width, box_height, dx = kw["box_width"], kw["box_height"], kw["dx"]
@@ -351,5 +306,5 @@ def spreading_drop(**kwargs):
             "radius_discrete": math.sqrt(2 * area / math.pi), "eotvos": eotvos, "g": g,
             "young_angle": young, "theory": ref, "e0": theory.cap_height_small_eotvos(radius, young),
             "centre_x": centre_x, "t_end": 10.0, "wall_rows": channel.rows, "observables": _shape_observables()}
-    return _assemble_drop("spreading_drop", kwargs, kw, channel, in_drop, gravity=(0.0, -g),
-                          length=radius, height=box_height, info=info)
+    return _assemble_drop("spreading_drop", kw, channel, in_drop, gravity=(0.0, -g), length=radius,
+                          height=box_height, info=info)
