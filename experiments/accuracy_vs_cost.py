@@ -6,7 +6,7 @@ Problems
   angle    sessile_drop at θ_Y = 120° (σ¹ʷ = 1, σ²ʷ = 0.5, σ¹² = 1; --angles 90 for σ¹ʷ = σ²ʷ = 0),
            rectangle start, run to t_end = 8; error = |θ − θ_Y| with θ (circle fit,
            `observables.contact_angle`) averaged over the last 20 % of the records. Methods:
-           contact_line="smooth_image" (the default), "image" (Adami, Hu & Adams), "none"
+           contact_line="smooth_image" (the default), "image" (Adami, Hu & Adams), "original"
            (original Hu & Adams).
   laplace  periodic_drop (R = 0.25, σ = 1, h = 1.3 Δx as in the validation test), t_end = 1;
            error = |Δp − σ/R|/(σ/R) with R the lattice radius and Δp averaged over the second half.
@@ -188,7 +188,7 @@ def main():
     ap.add_argument("--laplace-dx", type=int, nargs="*", default=[16, 20, 30, 40, 50])
     ap.add_argument("--angles", type=int, nargs="+", default=[120], choices=sorted(WALL_TENSIONS))
     ap.add_argument("--dtypes", nargs="+", default=["float64", "float32"])
-    ap.add_argument("--methods", nargs="+", default=["smooth_image", "image", "none"])
+    ap.add_argument("--methods", nargs="+", default=["smooth_image", "image", "original"])
     ap.add_argument("--angle-t-end", type=float, default=8.0)
     ap.add_argument("--laplace-t-end", type=float, default=1.0)
     ap.add_argument("--fresh", action="store_true", help="start a new JSON instead of adding to it")

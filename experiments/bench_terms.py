@@ -195,7 +195,7 @@ def main():
     ps_state, ps_nbrs = ps_out["state"], ps_out["nbrs"]
     variants = {"full": (m, scene, state, nbrs, bounds),
                 "no_gravity": (m.replace(gravity=False), scene, state, nbrs, bounds),
-                "no_image": (m.replace(contact_line="none"), scene, state, nbrs, bounds),
+                "no_image": (m.replace(contact_line="original"), scene, state, nbrs, bounds),
                 "no_surface_tension": (m.replace(surface_tension=False), scene, state, nbrs, bounds),
                 "no_walls_periodic_same_n": (ps.model, ps, ps_state, ps_nbrs, ps_bounds)}
 

@@ -1,15 +1,16 @@
-"""Where the default wall stress S's kinetic energy at a 90° contact line comes from.
+"""What kind of motion a wall treatment leaves at a 90° contact line.
 
-At θ = 90° (σ¹ʷ = σ²ʷ = 0) the sessile drop's late kinetic energy is ~2·10⁻⁵ with wall stress
-S and ~10⁻⁷ with the paper's C (experiments/README.md, Fig. 5). This script asks what kind of
-motion that is, on two scenes (Δx = 1/20, the 2 × 1 channel of `sessile_drop`):
+The committed results/contact_line_currents.json was made with the former switches (wall
+stress S and C with Shepard averages, and "none" with S; experiments/README.md, "What S's
+kinetic energy at 90° is"); the script now runs the named treatments (`Model.contact_line`),
+on two scenes (Δx = 1/20, the 2 × 1 channel of `sessile_drop`):
 
-* the drop: `sessile_drop(dx=1/20)` to t = 8 with S, S at half the time step, S with three times
-  the viscosity of both phases, S with free-slip walls, C and the original method ("none");
-  late = t ≥ 5;
+* the drop: `sessile_drop(dx=1/20)` to t = 8 with the default treatment, at half the time step,
+  with three times the viscosity of both phases, with free-slip walls, and with "image" and
+  "original"; late = t ≥ 5;
 * a slab: the same channel with phase 1 filling |x − 1| < 1/2 from the wall to the lid, so
   every interface is flat and meets the walls at 90°: an exact equilibrium at σʷ = 0 with no
-  curvature and no angle to relax. Run to t = 4 (late = t ≥ 2) with S, C and "none", and its
+  curvature and no angle to relax. Run to t = 4 (late = t ≥ 2) with the three treatments, and its
   accelerations at t = 0 compared row by row with those of the mid-height row of the same
   column: in the bulk the slab is uniform in y, so whatever differs near a wall is the force
   the wall treatment adds at the contact line.
@@ -34,16 +35,17 @@ from _machine import machine_info, write_results
 
 HERE = pathlib.Path(__file__).parent
 DX = 1 / 20
-SHEPARD = {"wall_average": "shepard"}  # the cases this script studies; sessile_drop's default is now "mirror"
-DROP_CASES = {"S": {}, "S, dt/2": {"dt_factor": 0.5}, "S, eta x3": {"eta_drop": 0.3, "eta_ambient": 0.3},
-              "S, free slip": {"no_slip": False}, "C": {"wall_stress": "C"}, "none": {"contact_line": "none"}}
-SLAB_CASES = {"S": {}, "C": {"wall_stress": "C"}, "none": {"contact_line": "none"}}
+DROP_CASES = {"smooth_image": {}, "smooth_image, dt/2": {"dt_factor": 0.5},
+              "smooth_image, eta x3": {"eta_drop": 0.3, "eta_ambient": 0.3},
+              "smooth_image, free slip": {"no_slip": False}, "image": {"contact_line": "image"},
+              "original": {"contact_line": "original"}}
+SLAB_CASES = {"smooth_image": {}, "image": {"contact_line": "image"}, "original": {"contact_line": "original"}}
 
 
 def slab(**kw):
     """`sessile_drop`'s channel with phase 1 in |x − centre_x| < 1/2, wall to lid (equal
     densities, so the masses are those of the drop scene). No shape observables: a slab has no cap."""
-    scene = sphjax.scenes.sessile_drop(dx=DX, **{**SHEPARD, **kw})
+    scene = sphjax.scenes.sessile_drop(dx=DX, **kw)
     x = np.asarray(scene.state.position)
     fluid = ~np.asarray(scene.particles.is_wall)
     in_slab = np.abs(x[:, 0] - scene.info["centre_x"]) < 0.5
@@ -131,7 +133,7 @@ def main():
         print(f"slab {name:14s} KE late {res['ke_late_mean']:.2e} (max {res['ke_late_max']:.2e}), {res['wall_s']:.0f} s",
               flush=True)
     for name, kw in DROP_CASES.items():
-        out["drop"][name] = res = run(sphjax.scenes.sessile_drop(dx=DX, **SHEPARD, **kw), args.drop_t_end, 5.0 / 8.0 * args.drop_t_end)
+        out["drop"][name] = res = run(sphjax.scenes.sessile_drop(dx=DX, **kw), args.drop_t_end, 5.0 / 8.0 * args.drop_t_end)
         print(f"drop {name:14s} KE late {res['ke_late_mean']:.2e} (max {res['ke_late_max']:.2e}), angle "
               f"{res['angle_late_mean']:.2f}° ± {res['angle_late_std']:.2f}, {res['wall_s']:.0f} s", flush=True)
     write_results(HERE / "results" / "contact_line_currents.json", out)

@@ -38,6 +38,7 @@ import numpy as np
 import sphjax
 from sphjax import measured_window, rollout
 from sphjax.drop_shape import contact_angle
+from sphjax.model import CONTACT_LINE_TREATMENTS
 from sphjax.integrate import initial_state
 
 from gradient_study_plot import plot_equilibrium, plot_raw, plot_window
@@ -52,7 +53,7 @@ def machine() -> str:
 def scene_for(args, **kw):
     box = dict(box_width=2.0, box_height=1.0) if args.inv_dx <= 20 else dict(box_width=3.0, box_height=1.5)
     return sphjax.scenes.sessile_drop(dx=1.0 / args.inv_dx, sigma_1w=args.s1w, sigma_2w=args.s2w,
-                                      wall_stress=args.variant, **box, **kw)
+                                      contact_line=args.contact_line, **box, **kw)
 
 
 def young_rate(s12, s1w, s2w):
@@ -104,7 +105,7 @@ def part_raw(args):
     value = jax.jit(lambda s: f(s)[0])
     ang = np.asarray(value(sig))
     data = {"machine": machine(), "scene": {"inv_dx": args.inv_dx, "sigma_1w": args.s1w, "sigma_2w": args.s2w,
-                                             "variant": args.variant, "n": sc.particles.n, "dt": dt},
+                                             "contact_line": args.contact_line, "n": sc.particles.n, "dt": dt},
             "young_deg_per_sigma": young_rate(1.0, args.s1w, args.s2w), "steps": K, "chunk": C,
             "overflow": bool(ov), "jacfwd_wall_s": t_jac, "t": np.asarray(tt).tolist(), "angle": ang.tolist(),
             "d_sigma_1w": J[:, 0].tolist(), "d_sigma_2w": J[:, 1].tolist(), "fd_sigma_1w": {}}
@@ -130,7 +131,7 @@ def part_window(args):
     obs = lambda st: contact_angle(st, sc)  # noqa: E731
     sig = jnp.array([args.s1w, args.s2w])
     data = {"machine": machine(), "scene": {"inv_dx": args.inv_dx, "sigma_1w": args.s1w, "sigma_2w": args.s2w,
-                                             "variant": args.variant, "n": sc.particles.n, "dt": dt},
+                                             "contact_line": args.contact_line, "n": sc.particles.n, "dt": dt},
             "young_deg_per_sigma": young_rate(1.0, args.s1w, args.s2w), "t_eq": args.t_eq,
             "window_steps": n_w, "chunk": C, "equilibrate_wall_s": t_eq_wall,
             "ke_drop_at_window_start": float(sphjax.observables.kinetic_energy(st_eq, sc.particles, sc.model)[0]),
@@ -188,7 +189,7 @@ def part_equilibrium(args):
     final, nbo, samples = fn(bcast(st_eq), bcast(nb), sc.particles, pb)
     samples = np.asarray(samples).T  # [B, n_chunks]
     data = {"machine": machine(), "scene": {"inv_dx": args.inv_dx, "sigma_1w": args.s1w, "sigma_2w": args.s2w,
-                                             "variant": args.variant, "n": sc.particles.n, "dt": dt},
+                                             "contact_line": args.contact_line, "n": sc.particles.n, "dt": dt},
             "young_deg_per_sigma": young_rate(1.0, args.s1w, args.s2w), "t_eq": args.t_eq,
             "equilibrate_wall_s": t_eq_wall, "batch_wall_s": time.time() - started, "damping": args.dampings[0],
             "overflow": bool(np.any(np.asarray(nbo.did_buffer_overflow))),
@@ -226,7 +227,7 @@ def part_calibrate(args):
     angle, grads, state, info = sphjax.sensitivity(sc, float(eq.state.time) + args.window, window=args.window,
                                                  state=eq.state, return_state=True, return_info=True)
     data = {"machine": machine(), "scene": {"inv_dx": args.inv_dx, "sigma_1w": args.s1w, "sigma_2w": args.s2w,
-                                             "variant": args.variant, "n": sc.particles.n, "dt": float(sc.params.dt)},
+                                             "contact_line": args.contact_line, "n": sc.particles.n, "dt": float(sc.params.dt)},
             "window": args.window, "sensitivity": {"angle": angle, "grads": grads, "info": info,
                                                    "young": young_rate(1.0, args.s1w, args.s2w),
                                                    "wall_s": time.time() - started}, "fits": {}}
@@ -269,7 +270,7 @@ def part_cost(args):
     st0, nb = _start(sc)
     sig = jnp.array([args.s1w, args.s2w])
     data = {"machine": machine(), "scene": {"inv_dx": args.inv_dx, "n": sc.particles.n, "dt": float(sc.params.dt),
-                                             "variant": args.variant}, "memory": {}, "time": {}}
+                                             "contact_line": args.contact_line}, "memory": {}, "time": {}}
 
     def fns(K, checkpoint=True):
         roll = rollout.make_rollout(sc.model, K, observe=obs, checkpoint=checkpoint)
@@ -353,7 +354,8 @@ def main():
     ap.add_argument("--inv-dx", type=int, default=15)
     ap.add_argument("--s1w", type=float, default=0.5)
     ap.add_argument("--s2w", type=float, default=0.5)
-    ap.add_argument("--variant", default="S")
+    ap.add_argument("--contact-line", default="smooth_image", choices=CONTACT_LINE_TREATMENTS,
+                    help="the wall treatment (the committed results: wall stress S with Shepard averages)")
     ap.add_argument("--t-end", type=float, default=10.0)
     ap.add_argument("--t-eq", type=float, default=6.0)
     ap.add_argument("--window", type=float, default=4.0)

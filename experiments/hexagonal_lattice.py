@@ -33,7 +33,7 @@ HERE = pathlib.Path(__file__).parent
 T_END = 40.0
 HEX = {"lattice": "hexagonal"}
 C4 = {"kernel": "wendland_c4"}
-ORIGINAL = {"contact_line": "none", "wall_average": "shepard"}
+ORIGINAL = {"contact_line": "original"}  # the committed none_* cases: contact_line "none" with wall stress S
 # name: (1/dx, "free", "free_mirror" or "sessile", scene keywords); the sessile drops have the mirror point (the
 # sessile_drop default) unless "none" (the original method)
 CAP = {"start": "cap"}  # the 90° drop started as its equilibrium semicircle instead of the rectangle

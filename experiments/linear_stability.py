@@ -38,8 +38,8 @@ T_RELAX = 10.0
 N_MODES = 12
 # the drops: (1/Δx, scene, keywords, the run in mirror_point.json whose growth rate they predict)
 DROPS = {"free_dx20": (20, "free", {}, "free_t40"),
-         "mirror_dx20": (20, "sessile", {"wall_average": "mirror"}, "mirror_90_t40"),
-         "mirror_dx30": (30, "sessile", {"wall_average": "mirror"}, "mirror_90_dx30_t40")}
+         "mirror_dx20": (20, "sessile", {}, "mirror_90_t40"),  # the default treatment, smooth_image
+         "mirror_dx30": (30, "sessile", {}, "mirror_90_dx30_t40")}
 # the χ sweep (in units of the sessile drop's χ), η × 3, the hexagonal lattice, and the kernel width h/Δx
 LATTICE_VARIANTS = ([dict(chi_factor_of_default=f) for f in (0.0, 0.5, 1.0, 2.0, 4.0)] + [dict(eta=0.3)]
                     + [dict(lattice="hexagonal", chi_factor_of_default=f) for f in (1.0, 4.0)]

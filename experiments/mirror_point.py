@@ -1,12 +1,12 @@
-"""The wall's fields from each wall particle's mirror point (`wall_average="mirror"`) at 90°.
+"""The wall's fields from each wall particle's mirror point (contact_line="smooth_image") at 90°.
 
-With the default Shepard averages (`Model.wall_average = "shepard"`) every wall particle takes
-its image colour, its reflected stress (wall stress S) and its pressure from the fluid around
-itself, each blurred along the wall over the kernel's disc (experiments/README.md, "What S's
-kinetic energy at 90° is"). ``wall_average="mirror"`` takes all of them, and the ghost velocity,
-from the fluid around its mirror point x_w + 2 d_w n_w (`walls.wall_neighbours`). This script
-runs the 90° sessile drop (σʷ = 0, rectangle start, the 2 × 1 channel, t = 16) with both, with
-the paper's C and with the original method, next to Fig. 5's symmetric reference (cases
+With Shepard averages every wall particle takes its image colour, its reflected stress and its
+pressure from the fluid around itself, each blurred along the wall over the kernel's disc
+(experiments/README.md, "What S's kinetic energy at 90° is"). The recommended treatment,
+"smooth_image", takes all of them, and the ghost velocity, from the fluid around its mirror point
+x_w + 2 d_w n_w (`walls.wall_neighbours`). This script runs the 90° sessile drop (σʷ = 0,
+rectangle start, the 2 × 1 channel, t = 16) with it, with the paper's image phase and with the
+original method, next to Fig. 5's symmetric reference (cases
 ``free*``: a free drop of twice the area in a periodic 2 × 2 box, its KE halved). It records the
 kinetic energy, the angle, the steps of the contact line (a drop of the base width by more than
 Δx/2 between records) and, to locate bursts, at every record the fastest fluid particle
@@ -15,7 +15,7 @@ instability it records what the start's symmetry makes zero, so that it can only
 round-off: the drop's mean velocity (horizontal, for a sessile drop: the left–right mirror) and,
 for the free drop, its interface modes m = 2 and 3 (the square lattice allows m = 4 only), with
 their exponential growth rates (`growth_rate`). The 60° and 120° equilibria are
-`static_angles.py --wall-average mirror`.
+`static_angles.py`.
 
 Each case runs in a process of its own, two at a time; results/mirror_point.json keeps the cases
 of earlier invocations (``--cases`` merges). Its "patch_study" is what an earlier version of this
@@ -23,14 +23,14 @@ script measured by patching one or two of the three averages at a time
 (``git show 898b28b:experiments/mirror_point.py``): all three have to come from the mirror point.
 
     python experiments/mirror_point.py                          # ~2 hours on 2 cores
-    python experiments/mirror_point.py --cases mirror_90 S_90   # some, merged into the JSON
-    python experiments/mirror_point.py --cases mirror_90_dx40 none_90_dx40 mirror_chi8_90_dx40   # Δx = 1/40
+    python experiments/mirror_point.py --cases mirror_90 image_90   # some, merged into the JSON
+    python experiments/mirror_point.py --cases mirror_90_dx40 original_90_dx40 mirror_chi8_90_dx40   # Δx = 1/40
     python experiments/mirror_point.py --cases free free_dx30 free_dx40 free_chi8_dx40 free_h13_dx40   # free drops
     python experiments/mirror_point.py --case mirror_90         # one case in this process, printed
     python experiments/mirror_point.py --cases mirror_90_dx30 free_dx30 --t-end 40   # stored as <case>_t40
     python experiments/mirror_point.py --plot --t-end 40        # results/mirror_point_long.png, _growth.png
     python experiments/mirror_point.py --cases free free_dx30 free_delta4 --t-end 40   # growth from round-off
-    python experiments/mirror_point.py --cases mirror_w29_90_dx30 none_w29_90_dx30 --t-end 40   # 29 columns, not 30
+    python experiments/mirror_point.py --cases mirror_w29_90_dx30 original_w29_90_dx30 --t-end 40   # 29 columns, not 30
 """
 from __future__ import annotations
 
@@ -44,16 +44,19 @@ import numpy as np
 from _processes import add_case_arguments, run_cases
 
 HERE = pathlib.Path(__file__).parent
-MIRROR = {"wall_average": "mirror"}
-S = {"wall_average": "shepard"}
-C = {"wall_stress": "C", "wall_average": "shepard"}
-NONE = {"contact_line": "none", "wall_average": "shepard"}
-MIRROR_CHI8 = {"wall_average": "mirror", "chi_factor": 8.0}  # twice the background pressure: the 1/40 bursts
-MIRROR_CHI16 = {"wall_average": "mirror", "chi_factor": 16.0}  # four times: does the sideways mode still grow?
+# The committed cases S_*, C_* (wall stress S and C with Shepard averages) and none_* (contact_line "none" with
+# wall stress S) were made with the former switches; those configurations are no treatment now. The cases
+# here: mirror_* ("smooth_image"), image_* and original_*.
+MIRROR = {}
+IMAGE = {"contact_line": "image"}
+NONE = {"contact_line": "original"}
+MIRROR_CHI8 = {"chi_factor": 8.0}  # twice the background pressure: the 1/40 bursts
+MIRROR_CHI16 = {"chi_factor": 16.0}  # four times: does the sideways mode still grow?
 NONE_CHI16 = dict(NONE, chi_factor=16.0)  # the original method with the same background pressure
 WIDE = {"box_width": 3.0, "box_height": 1.5}  # the static-angle box: other seeds for the forbidden modes
-TREATMENTS = {"mirror": MIRROR, "S": S, "C": C, "none": NONE, "mirror_chi8": MIRROR_CHI8, "mirror_chi16": MIRROR_CHI16,
-              "none_chi16": NONE_CHI16, "mirror_chi16_wide": dict(MIRROR_CHI16, **WIDE), "none_wide": dict(NONE, **WIDE)}
+TREATMENTS = {"mirror": MIRROR, "image": IMAGE, "original": NONE, "mirror_chi8": MIRROR_CHI8,
+              "mirror_chi16": MIRROR_CHI16, "original_chi16": NONE_CHI16, "mirror_chi16_wide": dict(MIRROR_CHI16, **WIDE),
+              "original_wide": dict(NONE, **WIDE)}
 # name: (1/dx, scene keywords); all: 90°, the 2 × 1 channel (the *_wide: 3 × 1.5), rectangle start, t = 16
 CASES = {f"{name}_90" + ("" if inv_dx == 20 else f"_dx{inv_dx}"): (inv_dx, kw)
          for inv_dx in (20, 30, 40) for name, kw in TREATMENTS.items()}
@@ -69,7 +72,7 @@ CASES.update({name + ("" if inv_dx == 20 else f"_dx{inv_dx}"): (inv_dx, kw)
 # the 90° drop at Δx = 1/30 with 29 columns (435 particles) instead of the paper's 30: its sideways mode is
 # still at round-off at t = 12, yet grows later at the same rate (experiments/README.md, "Not the drop's particle count")
 CASES.update({f"{name}_w29_90_dx30": (30, dict(kw, width=29 / 30))
-              for name, kw in (("mirror", MIRROR), ("none", NONE), ("mirror_chi16", MIRROR_CHI16))})
+              for name, kw in (("mirror", MIRROR), ("original", NONE), ("mirror_chi16", MIRROR_CHI16))})
 T_END = 16.0
 
 
@@ -203,6 +206,7 @@ def plot_long_runs(cases: dict, t_end: float):
               "mirror_chi16": ("tab:orange", "-"), "none_chi16": ("tab:brown", "--"), "free_chi16": ("0.3", "-."),
               "free_delta4": ("tab:cyan", "-"), "mirror_chi16_wide": ("tab:orange", ":"), "none_wide": ("tab:red", ":")}
     styles.update({f"{k}_w29": (styles[k][0], (0, (6, 2, 1, 2))) for k in ("mirror", "none", "mirror_chi16")})
+    styles.update({k.replace("none", "original"): v for k, v in styles.items() if k.startswith("none")})
     for col, inv in enumerate(resolutions):
         for name, c in sorted(runs.items()):
             if c["inv_dx"] != inv:

@@ -3,12 +3,12 @@
     python experiments/paper_figures.py fig345 [--dx 20] [--t-end 10]   # 90°: original vs image treatments, KE
     python experiments/paper_figures.py fig6   [--dx 20] [--t-end 8]    # wetting 60° / non-wetting 120°
     python experiments/paper_figures.py fig7   [--dx 10] [--eo 0.001 0.1 1 5 20]   # e/e0 against Eo
-    python experiments/paper_figures.py fig7 --merge _dx20_S1 _dx20_S10 --tag _dx20_S   # join per-Eo runs
+    python experiments/paper_figures.py fig7 --merge _dx20_1 _dx20_10 --tag _dx20   # join per-Eo runs
 
 Each writes PNGs and a JSON of the numbers into experiments/results/ (paper_fig*.png/json).
-Options choose the resolution (1/dx), the wall-stress variant and, for fig6/fig7, the
-contact-line treatment (default: the scenes' default, "smooth_image"; fig345 runs all three);
-the defaults are the ones the committed results were made with (see experiments/README.md).
+Options choose the resolution (1/dx) and, for fig6/fig7, the wall treatment (default: the
+scenes' default, "smooth_image"; fig345 runs all three). Which committed result was made with
+which configuration: experiments/README.md.
 """
 from __future__ import annotations
 
@@ -24,6 +24,7 @@ from matplotlib.figure import Figure
 
 import sphjax
 from sphjax import io, observables, plotting, shape_fit, theory
+from sphjax.model import CONTACT_LINE_TREATMENTS
 
 RESULTS = pathlib.Path(__file__).parent / "results"
 
@@ -53,7 +54,7 @@ def _run(scene, t_end, n_records=60, out=None):
     return result, time.time() - started
 
 
-METHODS = (("none", "original method (Fig. 3)"), ("image", "image phase (Fig. 4)"),
+METHODS = (("original", "original method (Fig. 3)"), ("image", "image phase (Fig. 4)"),
            ("smooth_image", "smooth image colour"))
 
 
@@ -64,11 +65,9 @@ def fig345(args):
     periodic box, at its equilibrium from t = 0, the committed figure; or "mirror", the paper's,
     the rectangle with its mirror image, which relaxes as the sessile drop does)."""
     dx = 1.0 / args.dx
-    out, runs = {"dx": dx, "variant": args.variant, "wall_average": args.wall_average, "reference": args.reference,
-                 **_machine()}, {}
+    out, runs = {"dx": dx, "reference": args.reference, **_machine()}, {}
     for method, _ in METHODS:
-        scene = sphjax.scenes.sessile_drop(dx=dx, contact_line=method, wall_stress=args.variant, **PAPER_BOX,
-                                           wall_average=args.wall_average)
+        scene = sphjax.scenes.sessile_drop(dx=dx, contact_line=method, **PAPER_BOX)
         runs[method], wall = _run(scene, args.t_end)
         out[method] = {"wall_time_s": wall, "n_particles": scene.particles.n}
     free = sphjax.scenes.symmetric_reference(runs["image"].scene, start=args.reference)
@@ -94,25 +93,24 @@ def fig345(args):
         out[key]["t"], out[key]["ke_drop"] = h["t"].tolist(), ke.tolist()
         out[key]["angle_late"] = float(np.mean(h["contact_angle"][late])) if key != "free" else None
     for key in ("image", "smooth_image"):
-        out[f"ke_ratio_original_over_{key}"] = out["none"]["ke_drop_late"] / out[key]["ke_drop_late"]
+        out[f"ke_ratio_original_over_{key}"] = out["original"]["ke_drop_late"] / out[key]["ke_drop_late"]
     ax.set_xlabel("t"), ax.set_ylabel("kinetic energy of the drop"), ax.legend(fontsize=8)
     ax.set_title(f"Fig. 5: θ = 90°, Δx = 1/{args.dx}; late KE ratio {out['ke_ratio_original_over_image']:.0f}× "
                  f"(image), {out['ke_ratio_original_over_smooth_image']:.0f}× (smooth)", fontsize=9)
     _save(fig, "paper_fig5_kinetic_energy.png")
     _out("paper_fig345.json").write_text(json.dumps(out, indent=1))
-    print("late drop KE: " + ", ".join(f"{k} {out[k]['ke_drop_late']:.3e}" for k in ("none", "image", "smooth_image", "free"))
+    print("late drop KE: " + ", ".join(f"{k} {out[k]['ke_drop_late']:.3e}" for k in ("original", "image", "smooth_image", "free"))
           + f"; ratios {out['ke_ratio_original_over_image']:.0f} (image), {out['ke_ratio_original_over_smooth_image']:.0f} (smooth)")
 
 
 def fig6(args):
     """Fig. 6: wetting (σ¹ʷ = 0.5, σ²ʷ = 1 → 60°) and non-wetting (1, 0.5 → 120°) drops."""
     dx = 1.0 / args.dx
-    out = {"dx": dx, "variant": args.variant, "contact_line": args.contact_line, "wall_average": args.wall_average,
-           **_machine(), "cases": []}
+    out = {"dx": dx, "contact_line": args.contact_line, **_machine(), "cases": []}
     fig = Figure(figsize=(12, 4.2))
     for ax, (s1w, s2w) in zip(fig.subplots(1, 2), ((0.5, 1.0), (1.0, 0.5))):
-        scene = sphjax.scenes.sessile_drop(dx=dx, sigma_1w=s1w, sigma_2w=s2w, wall_stress=args.variant, **PAPER_BOX,
-                                           contact_line=args.contact_line, wall_average=args.wall_average)
+        scene = sphjax.scenes.sessile_drop(dx=dx, sigma_1w=s1w, sigma_2w=s2w, **PAPER_BOX,
+                                           contact_line=args.contact_line)
         r, wall = _run(scene, args.t_end)
         late = r.history["t"] >= 0.75 * r.history["t"][-1]
         young = scene.info["young_angle"]
@@ -175,8 +173,7 @@ def fig7(args):
     and the fit runs on its snapshots; --from-snapshots re-measures those files without running.
     """
     dx = 1.0 / args.dx
-    out = {"dx": dx, "variant": args.variant, "contact_line": args.contact_line, "wall_average": args.wall_average,
-           **_machine(), "cases": []}
+    out = {"dx": dx, "contact_line": args.contact_line, **_machine(), "cases": []}
     if args.replot:
         return plot_fig7(json.loads(_out("paper_fig7.json").read_text()))
     if args.from_snapshots and not args.snapshots:
@@ -189,8 +186,7 @@ def fig7(args):
             history, state = io.read_history(h5), None  # the fit reads the snapshots
             wall, steps = meta["stats"].get("wall_time"), meta["stats"].get("steps")
         else:
-            scene = sphjax.scenes.spreading_drop(eotvos=eo, dx=dx, wall_stress=args.variant,
-                                                 contact_line=args.contact_line, wall_average=args.wall_average)
+            scene = sphjax.scenes.spreading_drop(eotvos=eo, dx=dx, contact_line=args.contact_line)
             if h5:
                 h5.parent.mkdir(parents=True, exist_ok=True)
             r, wall = _run(scene, args.t_end or scene.info["t_end"], n_records=40, out=h5)
@@ -206,12 +202,14 @@ def fig7(args):
 def merge_fig7(tags):
     """Join the cases of the fig7 JSON files written with the ``tags`` (one process per Eo, run
     side by side) into the file of this run's --tag, and draw it. A case of a later tag replaces
-    a case of the same Eo from an earlier one (e.g. a longer run); the files must share dx,
-    wall-stress variant, contact-line treatment and wall average (files written before
-    --wall-average existed were made with Shepard averages)."""
+    a case of the same Eo from an earlier one (e.g. a longer run); the files must share dx and
+    the wall treatment (the committed files written before the treatments were named record the
+    former "variant" and "wall_average" switches, and join only each other)."""
     def setup(out):
-        return {"dx": out["dx"], "variant": out["variant"], "contact_line": out["contact_line"],
-                "wall_average": out.get("wall_average", "shepard")}
+        legacy = {k: out[k] for k in ("variant", "wall_average") if k in out}
+        if "variant" in legacy:
+            legacy.setdefault("wall_average", "shepard")  # files from before --wall-average existed
+        return {"dx": out["dx"], "contact_line": out["contact_line"], **legacy}
     merged = None
     for tag in tags:
         path = _out("paper_fig7.json", tag)
@@ -255,13 +253,8 @@ def main():
     ap.add_argument("figure", choices=["fig345", "fig6", "fig7"])
     ap.add_argument("--dx", type=int, default=20, help="1/dx")
     ap.add_argument("--t-end", type=float, default=None)
-    ap.add_argument("--variant", default="S", help="wall-stress variant (the committed Fig. 3–5 used B, "
-                    "the same method as C at σʷ = 0; Fig. 7: C and S)")
-    ap.add_argument("--wall-average", default="shepard", choices=["shepard", "mirror"],
-                    help="fig345/fig6/fig7: Model.wall_average (the committed figures: shepard, the paper's "
-                         "extrapolation; sessile_drop's default is mirror)")
-    ap.add_argument("--contact-line", default="smooth_image", choices=["smooth_image", "image", "none"],
-                    help="fig6/fig7: contact-line treatment")
+    ap.add_argument("--contact-line", default="smooth_image", choices=CONTACT_LINE_TREATMENTS,
+                    help="fig6/fig7: the wall treatment (Model.contact_line)")
     ap.add_argument("--reference", default="circle", choices=["circle", "mirror"],
                     help="fig345: the free drop's start (symmetric_reference; the committed figure: circle)")
     ap.add_argument("--eo", type=float, nargs="+", default=[0.001, 0.1, 1.0, 5.0, 20.0])

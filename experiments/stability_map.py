@@ -14,7 +14,7 @@ One-at-a-time sweeps around a default point (not a full grid), short runs:
 
 Scenes: ``sessile_image`` — `sessile_drop(dx=1/15, box_width=2, box_height=1, σ¹ʷ = 1, σ²ʷ = 0.5)`
 (Young 120°, image method, the scene's default wall stress); ``sessile_none`` — the same with
-``contact_line="none"`` (the original method; sweeps dt and χ only, the parameters the method
+``contact_line="original"`` (the original method; sweeps dt and χ only, the parameters the method
 changes most, to keep the script short); ``periodic`` — `periodic_drop(dx=1/20)`. The sessile
 drop's dt_factor 0.25 is left to ``--full`` (4× the default's steps; see SCENES).
 
@@ -103,7 +103,7 @@ SCENES = {
                           sweeps={"dt_factor": [0.5, 1.0, 2.0, 4.0, 8.0, 16.0], "chi_multiple": SWEEPS["chi_multiple"],
                                   "viscosity_ratio": SWEEPS["viscosity_ratio"], "dx": SWEEPS["dx"]}),
     "sessile_none": dict(builder="sessile_drop", base=dict(dx=1 / 15, box_width=2.0, box_height=1.0,
-                                                            sigma_1w=1.0, sigma_2w=0.5, contact_line="none"),
+                                                            sigma_1w=1.0, sigma_2w=0.5, contact_line="original"),
                          t_end=2.0, steps_per_chunk=25,
                          sweeps={"dt_factor": [1.0, 2.0, 4.0, 8.0], "chi_multiple": [0.0, 0.5, 1.0]}),
     "periodic": dict(builder="periodic_drop", base=dict(dx=1 / 20), t_end=1.0, steps_per_chunk=50,

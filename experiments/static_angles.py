@@ -1,19 +1,21 @@
-"""Static contact angles of the sessile drop: wall-stress variants, starting shapes, resolution.
+"""Static contact angles of the sessile drop: wall treatments, starting shapes, resolution.
 
 For each case the drop relaxes from a rectangle (or a tall / flat patch of the same area) and the
 contact angle (circle fit above 3h, `sphjax.observables.contact_angle`) is averaged over the last
 quarter of the run. Writes experiments/results/static_angles.json (appending/overwriting by case).
 
-    python experiments/static_angles.py --dx 20 30 40 --variants B --angles 60 120 --contact-lines smooth_image image
-    python experiments/static_angles.py --dx 20 --variants B --angles 60 120 --wall-pressures traction adami
-    python experiments/static_angles.py --dx 20 30 --variants S C --angles 120 60 --t-end 30   # equilibria
-    python experiments/static_angles.py --dx 20 30 --variants S --angles 120 60 --t-end 30 --wall-average mirror
-    python experiments/static_angles.py --dx 20 --variants S --angles 120 60 --t-end 30 --wall-average mirror --chi-factor 8
+    python experiments/static_angles.py --dx 20 30 40 --angles 60 120 --contact-lines smooth_image image
+    python experiments/static_angles.py --dx 20 30 --angles 120 60 --t-end 30   # equilibria
+    python experiments/static_angles.py --dx 20 --angles 120 60 --t-end 30 --chi-factor 8
     python experiments/static_angles.py --plot      # results/static_angles_long.png from the JSON
     python experiments/static_angles.py --plot-dx   # results/static_angles_dx.png: the angles against Δx
-    python experiments/static_angles.py --dx 20 30 --variants S --angles 120 60 --starts cap rectangle other \
-        --t-end 30 --wall-average mirror --lattice hexagonal --kernel wendland_c4
+    python experiments/static_angles.py --dx 20 30 --angles 120 60 --starts cap rectangle other \
+        --t-end 30 --lattice hexagonal --kernel wendland_c4
     python experiments/static_angles.py --plot-hexagonal   # results/static_angles_hexagonal.png
+
+The committed cases made before the wall treatments were named record the former switches
+(wall-stress "variant", "wall_pressure", "wall_average"); a new case records its treatment and,
+for comparison with them, the switches it amounts to (`FORMER_SWITCHES`).
 """
 from __future__ import annotations
 
@@ -27,12 +29,15 @@ import numpy as np
 
 import sphjax
 from sphjax.kernels import KERNELS
+from sphjax.model import CONTACT_LINE_TREATMENTS
 from sphjax.scenes.base import LATTICES
 
 OUT = pathlib.Path(__file__).parent / "results" / "static_angles.json"
 WALL_TENSIONS = {60: (0.5, 1.0), 90: (0.0, 0.0), 120: (1.0, 0.5)}  # (σ¹ʷ, σ²ʷ), σ¹² = 1
 OTHER_START = {60: "flat", 90: "tall", 120: "tall"}
 CHI_FACTOR = 4.0  # the scenes' default background-pressure rule (cases made with 2.0 before it changed)
+# what each treatment (Model.contact_line) is in the former switches' terms: (variant, wall_average), traction pressure
+FORMER_SWITCHES = {"original": ("A", "shepard"), "image": ("C", "shepard"), "smooth_image": ("S", "mirror")}
 
 
 def _key(case: dict) -> tuple:
@@ -48,14 +53,13 @@ def _default_lattice(case: dict) -> bool:
     return case.get("lattice", "square") == "square" and case.get("kernel", "quintic") == "quintic"
 
 
-def run_case(angle: int, variant: str, start: str, dx: float, t_end: float, contact_line: str = "smooth_image",
-             no_slip: bool = True, wall_pressure: str = "traction", h_factor: float = 1.0,
-             wall_average: str = "shepard", chi_factor: float = CHI_FACTOR, lattice: str = "square",
+def run_case(angle: int, start: str, dx: float, t_end: float, contact_line: str = "smooth_image",
+             no_slip: bool = True, h_factor: float = 1.0, chi_factor: float = CHI_FACTOR, lattice: str = "square",
              kernel: str = "quintic") -> dict:
     s1w, s2w = WALL_TENSIONS[angle]
+    variant, wall_average = FORMER_SWITCHES[contact_line]
     scene = sphjax.scenes.sessile_drop(sigma_1w=s1w, sigma_2w=s2w, dx=dx, start=start, chi_factor=chi_factor,
-                                       wall_stress=variant, contact_line=contact_line, no_slip=no_slip,
-                                       wall_pressure=wall_pressure, h_factor=h_factor, wall_average=wall_average,
+                                       contact_line=contact_line, no_slip=no_slip, h_factor=h_factor,
                                        lattice=lattice, kernel=kernel,
                                        box_width=3.0, box_height=1.5)  # room for the tall and flat starts
     started = time.time()
@@ -70,7 +74,7 @@ def run_case(angle: int, variant: str, start: str, dx: float, t_end: float, cont
     ke = h["kinetic_energy"][:, 0]
     return {
         "angle_young": angle, "variant": variant, "contact_line": contact_line, "start": start,
-        "no_slip": no_slip, "chi_factor": chi_factor, "wall_pressure": wall_pressure, "h_factor": h_factor,
+        "no_slip": no_slip, "chi_factor": chi_factor, "wall_pressure": "traction", "h_factor": h_factor,
         "wall_average": wall_average, "lattice": lattice, "kernel": kernel,
         "dx": dx, "t_end": float(h["t"][-1]), "failed": failed,
         "angle": float(np.mean(h["contact_angle"][late])), "angle_std": float(np.std(h["contact_angle"][late])),
@@ -230,18 +234,13 @@ def plot_hexagonal(data: dict, t_min: float = 25.0):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--dx", type=int, nargs="+", default=[20], help="1/dx values")
-    ap.add_argument("--variants", nargs="+", default=["S", "C"])
     ap.add_argument("--angles", type=int, nargs="+", default=[60, 90, 120])
     ap.add_argument("--starts", nargs="+", default=["rectangle", "other"])
     ap.add_argument("--t-end", type=float, default=8.0)
-    ap.add_argument("--contact-lines", nargs="+", default=["smooth_image"], choices=["smooth_image", "image", "none"])
+    ap.add_argument("--contact-lines", nargs="+", default=["smooth_image"], choices=CONTACT_LINE_TREATMENTS)
     ap.add_argument("--free-slip", action="store_true", help="free-slip walls (default no-slip)")
-    ap.add_argument("--wall-pressures", nargs="+", default=["traction"], choices=["traction", "adami"],
-                    help="wall-pressure rule (cases from before the traction rule are 'adami')")
     ap.add_argument("--h-factor", type=float, default=1.0, help="h/dx (default 1, the paper's; the Laplace "
                     "jump is 3–5 %% low there, experiments/README.md)")
-    ap.add_argument("--wall-average", default="shepard", choices=["shepard", "mirror"],
-                    help="where the walls' fields are averaged from (Model.wall_average)")
     ap.add_argument("--chi-factor", type=float, default=CHI_FACTOR,
                     help=f"background pressure χ as a multiple of the flat interface's dip (default {CHI_FACTOR:g})")
     ap.add_argument("--lattice", default="square", choices=LATTICES)
@@ -260,20 +259,19 @@ def main():
     if args.plot_hexagonal:
         return plot_hexagonal(data)
     data["machine"] = f"{platform.processor() or platform.machine()}, {platform.system()}"
-    for inv, contact_line, rule in ((i, c, r) for i in args.dx for c in args.contact_lines for r in args.wall_pressures):
-        for variant in args.variants:
-            for angle in args.angles:
-                for start in args.starts:
-                    start = OTHER_START[angle] if start == "other" else start
-                    case = run_case(angle, variant, start, 1.0 / inv, args.t_end, contact_line, not args.free_slip, rule,
-                                    args.h_factor, args.wall_average, args.chi_factor, args.lattice, args.kernel)
-                    data = json.loads(OUT.read_text()) if OUT.exists() else data  # other runs may have written
-                    data["cases"] = [c for c in data["cases"] if _key(c) != _key(case)] + [case]
-                    OUT.write_text(json.dumps(data, indent=1))
-                    print(f"1/dx={inv} {args.lattice} {args.kernel} h/dx={args.h_factor:g} χ_factor={args.chi_factor:g} {args.wall_average} {contact_line}/{variant}/{rule} {'free' if args.free_slip else 'no'}-slip "
-                          f"θ_Y={angle} start={start}: "
-                          f"θ = {case['angle']:.2f} ± {case['angle_std']:.2f}  KE={case['ke_drop_late']:.2e}  "
-                          f"({case['wall_time_s']:.0f} s){'  FAILED' if case['failed'] else ''}", flush=True)
+    for inv, contact_line in ((i, c) for i in args.dx for c in args.contact_lines):
+        for angle in args.angles:
+            for start in args.starts:
+                start = OTHER_START[angle] if start == "other" else start
+                case = run_case(angle, start, 1.0 / inv, args.t_end, contact_line, not args.free_slip,
+                                args.h_factor, args.chi_factor, args.lattice, args.kernel)
+                data = json.loads(OUT.read_text()) if OUT.exists() else data  # other runs may have written
+                data["cases"] = [c for c in data["cases"] if _key(c) != _key(case)] + [case]
+                OUT.write_text(json.dumps(data, indent=1))
+                print(f"1/dx={inv} {args.lattice} {args.kernel} h/dx={args.h_factor:g} χ_factor={args.chi_factor:g} "
+                      f"{contact_line} {'free' if args.free_slip else 'no'}-slip θ_Y={angle} start={start}: "
+                      f"θ = {case['angle']:.2f} ± {case['angle_std']:.2f}  KE={case['ke_drop_late']:.2e}  "
+                      f"({case['wall_time_s']:.0f} s){'  FAILED' if case['failed'] else ''}", flush=True)
 
 
 if __name__ == "__main__":
