@@ -43,6 +43,7 @@ def _fluid_finite(state):
 # ----------------------------------------------------------------------------- χ = 0 at the contact line
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kw", [dict(), dict(chi=0.0, contact_line="original"), dict(chi=0.0, contact_line="image"),
                                 dict(chi=0.0)],
                          ids=["chi_rule", "chi0_original", "chi0_image", "chi0_smooth_image"])

@@ -154,6 +154,7 @@ def test_mirror_average_needs_the_wall_mirror():
         sphjax.scenes.sessile_drop(contact_line="ghost")
 
 
+@pytest.mark.slow
 def test_the_mirror_average_is_differentiable():
     """d(contact angle)/d(wall tensions) through a short window with the mirror-point weights
     (smooth in the positions): forward-mode autodiff equals central differences."""
@@ -167,6 +168,7 @@ def test_the_mirror_average_is_differentiable():
         assert grads[name] == pytest.approx(grads_d[name], rel=1e-4, abs=1e-6)
 
 
+@pytest.mark.slow
 def test_the_force_has_a_finite_derivative_with_a_fluid_particle_on_a_mirror_point():
     """On the initial lattice every fluid particle of the first rows sits exactly on the mirror
     point of a wall particle (r_m = 0): the derivative of the accelerations with respect to the
