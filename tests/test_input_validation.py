@@ -280,3 +280,18 @@ def test_failure_limits_are_checked():
                        (dict(wall_margin=-0.1), "wall_margin")):
         with pytest.raises(ValueError, match=needle):
             Limits(**kw)
+
+
+def test_model_dict_round_trip_and_the_former_switches():
+    import dataclasses
+    from sphjax.model import Model
+    wall = scenes.sessile_drop(dx=1 / 10).model
+    for model in (wall, periodic_drop(dx=DX).model, wall.replace(contact_line="image")):
+        assert Model.from_dict(model.to_dict()) == model
+    old = dict(dataclasses.asdict(wall), wall_stress="S", wall_pressure="traction", wall_average="mirror", gamma=7.0)
+    assert Model.from_dict(old) == wall
+    assert Model.from_dict(dict(old, contact_line="none", wall_stress="B", wall_average="shepard")).contact_line == "original"
+    with pytest.raises(ValueError, match="wall_stress='S', wall_average='shepard'.* no longer a wall treatment"):
+        Model.from_dict(dict(old, wall_average="shepard"))
+    periodic = dict(dataclasses.asdict(periodic_drop(dx=DX).model), contact_line="none", no_slip=True, wall_stress="S")
+    assert Model.from_dict(periodic) == periodic_drop(dx=DX).model
