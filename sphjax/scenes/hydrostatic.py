@@ -8,9 +8,9 @@ import jax.numpy as jnp
 import numpy as np
 from scipy import optimize
 
+from ..model import CONTACT_LINE_TREATMENTS
 from . import defaults as D
 from .base import assemble, check_choice, check_dtype, require_positive, scene_builder, sigma_matrix
-from ..model import CONTACT_LINE_TREATMENTS
 from .channel import walled_channel
 
 __all__ = ["hydrostatic_column"]

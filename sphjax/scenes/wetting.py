@@ -15,7 +15,8 @@ import numpy as np
 from .. import theory
 from ..model import CONTACT_LINE_TREATMENTS
 from . import defaults as D
-from .base import check_choice, check_dtype, check_lattice, assemble, require_positive, scene_builder, sigma_matrix
+from .base import (assemble, check_choice, check_dtype, check_lattice, parameters, require_positive, scene_builder,
+                   sigma_matrix)
 from .channel import Channel, walled_channel
 from .drops import SQUARE_DROP_DEFAULTS, patch_drop, periodic_drop
 
@@ -231,7 +232,7 @@ def symmetric_reference(sessile, box=2.0, start="circle"):
     if abs(young - 90.0) > 1e-9:
         raise ValueError(f"symmetric_reference: defined only for a 90° sessile drop (sigma_1w == sigma_2w); "
                          f"this one's Young angle is {young:.4g}°")
-    given = sessile.info["kwargs"]
+    given = {**parameters(sessile_drop), **sessile.info["kwargs"]}  # a file's scene may list only what was given
     shared = {k: given[k] for k in _SHARED_WITH_FREE_DROP}
     radius = math.sqrt(2.0 * sessile.info["area"] / math.pi)
     if start == "circle" or sessile.info["start"] == "cap":
