@@ -64,8 +64,8 @@ def test_on_the_hexagonal_lattice_with_wendland_c4_the_image_method_comes_to_res
     """The 90° drop started as its equilibrium semicircle (start="cap") on the hexagonal lattice
     with the C4 kernel, Δx = 1/10: with the default treatment its kinetic energy decays
     exponentially, tenfold per unit time (window means 3.8·10⁻⁸ over t ∈ [2, 3], 2.9·10⁻¹⁰ over
-    [4, 5]; 8·10⁻¹⁷ at t = 10, 1·10⁻²⁶ at t = 20), while the original method's stays at
-    2–7·10⁻⁴. A wrong wall colour, a
+    [4, 5]; 8·10⁻¹⁷ at t = 10, 1·10⁻²⁶ at t = 20, measured with the quintic mirror weights),
+    while the original method's stays above 10⁻⁵. A wrong wall colour, a
     missing image phase or an unstable lattice would leave it at the original method's level or
     make it grow. (Single records are no measure here: the decaying acoustic oscillation makes
     the KE of two records 0.01 apart differ by a factor of a few.)"""
