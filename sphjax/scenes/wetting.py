@@ -23,7 +23,7 @@ from .drops import SQUARE_DROP_DEFAULTS, patch_drop, periodic_drop
 __all__ = ["sessile_drop", "spreading_drop", "symmetric_reference", "START_SHAPES"]
 
 START_SHAPES = ("rectangle", "tall", "flat", "cap")
-SHAPE_OBSERVABLES = ("contact_angle", "drop_height", "base_width")  # what a run of a drop on a wall records
+DROP_OBSERVABLES = ("contact_angle", "drop_height", "base_width")  # names in observables.SHAPE_OBSERVABLES a drop run records
 
 
 def _validate_sigmas(builder: str, sigma_12: float, sigma_1w: float, sigma_2w: float) -> float:
@@ -78,7 +78,7 @@ def _assemble_drop(name: str, kw: dict, channel: Channel, in_drop, *, gravity, l
         sound_speed=kw["sound_speed"], dt=kw["dt"], dt_factor=kw["dt_factor"], dtype=kw["dtype"],
         kernel=kw["kernel"], contact_line=kw["contact_line"], wall_mirror=channel.wall_mirror,
         walls=channel.surfaces, no_slip=kw["no_slip"], allow_unstable_dt=kw["allow_unstable_dt"], info=info,
-        observables=SHAPE_OBSERVABLES)
+        observables=DROP_OBSERVABLES)
 
 
 def _shape_observables() -> dict:
