@@ -20,7 +20,7 @@ import numpy as np
 
 from sphjax import kernels
 from sphjax.integrate import initial_state, verlet_step
-from sphjax.model import Domain
+from sphjax.model import TAIT_GAMMA, Domain
 from sphjax.neighbours import NeighbourSearch, pair_geometry
 from sphjax.physics import contact_line, density, forces, surface, walls
 from sphjax.scenes.base import assemble, lattice, sigma_matrix
@@ -29,7 +29,7 @@ DX = 0.05
 NX, NY = 10, 40
 BOX = (NX * DX, NY * DX)
 Y_INTERFACES = (0.25 * BOX[1], 0.75 * BOX[1])
-GAMMA = 7.0
+GAMMA = TAIT_GAMMA
 EPS64 = np.finfo(np.float64).eps
 EPS32 = float(np.finfo(np.float32).eps)
 
