@@ -193,7 +193,7 @@ def test_viscous_time_step_uses_the_largest_kinematic_viscosity():
     scene = sphjax.scenes.periodic_drop(dx=1 / 20, eta_drop=5.0, eta_ambient=0.01)
     h = scene.model.h
     nu_max = max(float(e) / float(r) for e, r in zip(scene.params.eta, scene.params.rho0))
-    assert scene.info["dt_limits"]["viscous"] == pytest.approx(0.125 * h**2 / nu_max, rel=1e-12)
+    assert scene.scales.dt_limits["viscous"] == pytest.approx(0.125 * h**2 / nu_max, rel=1e-12)
     assert float(scene.params.dt) <= 0.125 * h**2 / nu_max * (1 + 1e-12)
 
 

@@ -32,7 +32,7 @@ N_RECORDS = 4
 def _sessile(**kw):
     """The map's sessile drop (120°) at Δx = 1/10, without the shape observables (not needed)."""
     scene = sessile_drop(dx=DX, box_width=2.0, box_height=1.0, sigma_1w=1.0, sigma_2w=0.5, **kw)
-    return scene.replace(info=dict(scene.info, observables={}), observables=())
+    return scene.replace(observables=())
 
 
 def _fluid_finite(state):
@@ -67,7 +67,8 @@ def test_the_fluid_stays_above_the_wall(kw):
 ])
 def test_wall_scenes_name_their_lid(builder, kw, top):
     scene = builder(**kw)
-    assert scene.info["wall_y"] == 0.0 and scene.info["lid_y"] == pytest.approx(top)
+    floor, lid = scene.walls.planes
+    assert floor.point[1] == 0.0 and lid.point[1] == pytest.approx(top)
     b = failures.bounds(scene, failures.Limits(), ke_bound=1.0)
     assert float(b["wall_lo"]) == 0.0 and float(b["wall_hi"]) == pytest.approx(top)
     flags, _ = failures.step_flags(scene.state, scene.particles, scene.params, scene.model, b)

@@ -26,7 +26,7 @@ def test_channel_mirror_points_are_the_wall_particles_reflected_in_their_wall():
     s = sessile_drop(dx=1 / 20)
     x = np.asarray(s.state.position)[np.asarray(s.particles.wall_ids)]
     image = x + np.asarray(s.particles.wall_mirror)
-    lid = s.info["lid_y"]
+    lid = s.walls.planes[1].point[1]
     below = x[:, 1] < 0
     assert np.allclose(image[:, 0], x[:, 0])
     assert np.allclose(image[below, 1], -x[below, 1])  # reflected in y = 0
@@ -113,7 +113,7 @@ def test_the_flat_90_degree_slab_is_in_balance_at_the_wall(contact_line, limit):
     fluid = ~np.asarray(scene.particles.is_wall)
     phase = np.where(fluid, np.where(np.abs(x[:, 0] - scene.info["centre_x"]) < 0.5, 0, 1), 2)
     scene = scene.replace(particles=scene.particles.replace(phase=jnp.asarray(phase, jnp.int32)),
-                          info=dict(scene.info, observables={}), observables=())
+                          observables=())
     state, _ = prepare(scene)
     acc = np.asarray(state.acceleration)
     row = np.round(x[:, 1] / scene.model.dx - 0.5).astype(int)

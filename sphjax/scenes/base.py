@@ -185,10 +185,10 @@ def assemble(*, name: str, kwargs: dict | None = None, position, phase, is_wall,
     above the stable time step ``scales.dt_stable`` (the smallest of the criteria) unless
     ``allow_unstable_dt=True``.
 
-    ``info`` gets, besides the builder's own entries: name, kwargs, sound_speed (max c), dt_limits,
-    dt_stable, allow_unstable_dt, n_fluid, n_wall, delta, length, velocity_scale (the U the sound
-    speed was chosen for, at least (|g| max(H, L))^(1/2); `sphjax.failures` bounds the kinetic
-    energy with it).
+    ``info`` gets, besides the builder's own entries: name, kwargs, n_fluid, n_wall. The numbers
+    the engine reads are typed fields: ``scene.scales`` (`Scales`: sound speed, δ, length, the
+    velocity scale U the sound speed was chosen for, at least (|g| max(H, L))^(1/2), the time-step
+    limits), ``scene.walls`` and ``scene.observables``.
     """
     check_dtype(dtype)
     check_choice("kernel", kernel, KERNELS)
@@ -263,10 +263,7 @@ def assemble(*, name: str, kwargs: dict | None = None, position, phase, is_wall,
                     p0=jnp.asarray(p0, ftype), chi=jnp.asarray(chi, ftype), gravity=jnp.asarray(g, ftype),
                     dt=jnp.asarray(dt, ftype))
     velocity_scale = max(u_max, math.sqrt(g_mag * max(height, length)))
-    meta = {"name": name, "kwargs": dict(kwargs or {}), "sound_speed": c_max, "dt_limits": limits,
-            "dt_stable": dt_stable, "allow_unstable_dt": bool(allow_unstable_dt),
-            "n_fluid": int((~is_wall).sum()), "n_wall": int(is_wall.sum()), "delta": float(delta),
-            "length": float(length), "velocity_scale": float(velocity_scale)}
+    meta = {"name": name, "kwargs": dict(kwargs or {}), "n_fluid": int((~is_wall).sum()), "n_wall": int(is_wall.sum())}
     meta.update(info or {})
     scene_scales = Scales(sound_speed=c_max, delta=float(delta), velocity_scale=float(velocity_scale),
                           length=float(length), dt_limits={k: float(v) for k, v in limits.items()}, dt_stable=float(dt_stable),

@@ -106,7 +106,7 @@ def hydrostatic_column(*, depth=1.0, box_width=0.5, g=1.0, rho=D.DENSITY, eta=D.
     def tait(r):
         return p0 * ((r / rho0) ** gamma - 1.0) + chi
 
-    info = {"wall_y": 0.0, "lid_y": channel.lid_y, "depth": depth, "g": g, "wall_rows": channel.rows,
+    info = {"depth": depth, "g": g, "wall_rows": channel.rows,
             "start": kw["start"], "t_end": 1.0,
             "theory": {"pressure_slope": -rho0 * g, "p_top": tait(rho_t), "p_bottom": tait(rho_b),
                        "rho_top": rho_t, "rho_bottom": rho_b}}

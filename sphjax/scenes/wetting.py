@@ -81,12 +81,6 @@ def _assemble_drop(name: str, kw: dict, channel: Channel, in_drop, *, gravity, l
         observables=DROP_OBSERVABLES)
 
 
-def _shape_observables() -> dict:
-    from .. import drop_shape
-    return {"contact_angle": drop_shape.contact_angle, "drop_height": drop_shape.drop_height,
-            "base_width": drop_shape.base_width}
-
-
 # ----------------------------------------------------------------------------- sessile drop
 
 
@@ -195,10 +189,8 @@ def sessile_drop(*, width=1.0, height=0.5, start="rectangle", box_width=2.0, box
         raise ValueError(f"sessile_drop: the equilibrium cap ({cap['max_width']:.4g} wide, {cap['height']:.4g} high "
                          f"at θ = {young:.4g}°) does not fit box_width={box_width}, box_height={box_height} "
                          f"with a kernel cutoff to spare")
-    info = {"wall_y": 0.0, "lid_y": channel.lid_y, "area": area, "n_drop": n_drop,
-            "young_angle": young, "theory": cap,
-            "centre_x": centre_x, "t_end": 7.0, "wall_rows": channel.rows, "start": start,
-            "start_size": (w, hgt), "observables": _shape_observables()}
+    info = {"area": area, "n_drop": n_drop, "young_angle": young, "theory": cap, "centre_x": centre_x, "t_end": 7.0,
+            "wall_rows": channel.rows, "start": start, "start_size": (w, hgt)}
     return _assemble_drop("sessile_drop", kw, channel, in_drop, gravity=(0.0, 0.0), length=cap["R"], height=0.0,
                           info=info)
 
@@ -302,10 +294,9 @@ def spreading_drop(*, radius=1.0, eotvos=1.0, box_width=8.0, box_height=2.0, sig
         cap = theory.circular_cap(math.pi * radius**2 / 2, young)
         ref = {"height": cap["height"], "half_width": cap["half_width"], "apex_curvature": 1.0 / cap["R"],
                "area": math.pi * radius**2 / 2}
-    info = {"wall_y": 0.0, "lid_y": channel.lid_y, "area": area, "n_drop": n_drop,
-            "radius": radius,
+    info = {"area": area, "n_drop": n_drop, "radius": radius,
             "radius_discrete": math.sqrt(2 * area / math.pi), "eotvos": eotvos, "g": g,
             "young_angle": young, "theory": ref, "e0": theory.cap_height_small_eotvos(radius, young),
-            "centre_x": centre_x, "t_end": 10.0, "wall_rows": channel.rows, "observables": _shape_observables()}
+            "centre_x": centre_x, "t_end": 10.0, "wall_rows": channel.rows}
     return _assemble_drop("spreading_drop", kw, channel, in_drop, gravity=(0.0, -g), length=radius,
                           height=box_height, info=info)
