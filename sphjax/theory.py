@@ -1,4 +1,4 @@
-"""Analytical references for the verification cases (METHOD.md §7.1, §10.2–10.7).
+"""Analytical references for the verification cases (docs/method.md §7.1 and §10).
 
 Pure numpy/scipy: plain floats in, floats (or numpy arrays where noted) out. Angles are in
 degrees and measured inside the drop (phase 1). Every function checks its inputs and raises
@@ -51,7 +51,7 @@ def _mode(n):
 
 
 def laplace_jump(sigma, radius, dim=2):
-    """Laplace pressure jump Δp = p_in − p_out of a circle / sphere (METHOD.md §10.5).
+    """Laplace pressure jump Δp = p_in − p_out of a circle / sphere (docs/method.md §10.5).
 
     2-D: Δp = σ/R ;  3-D: Δp = 2σ/R.
     """
@@ -73,7 +73,7 @@ def _young_cosine(sigma_12, sigma_1w, sigma_2w):
 
 
 def young_angle(sigma_12, sigma_1w, sigma_2w):
-    """Young contact angle in degrees, measured inside the drop (phase 1) (METHOD.md §7.1).
+    """Young contact angle in degrees, measured inside the drop (phase 1) (docs/method.md §7.1, §10.1).
 
     σ²ʷ = σ¹ʷ + σ¹² cos θ   ⇒   cos θ = (σ²ʷ − σ¹ʷ)/σ¹²,  requires |σ²ʷ − σ¹ʷ| ≤ σ¹², σ¹² > 0.
     """
@@ -82,10 +82,11 @@ def young_angle(sigma_12, sigma_1w, sigma_2w):
 
 
 def young_angle_derivatives(sigma_12, sigma_1w, sigma_2w):
-    """Sensitivities of the Young angle, in degrees per unit σ.
+    """Sensitivities of the Young angle, in degrees per unit σ (docs/method.md §10.1).
 
-    With c = cos θ = (σ²ʷ − σ¹ʷ)/σ¹² and dθ/dc = −1/sin θ (radians):
-    dθ/dσ¹ʷ = 1/(σ¹² sin θ),  dθ/dσ²ʷ = −1/(σ¹² sin θ),  dθ/dσ¹² = cos θ/(σ¹² sin θ).
+    With c = cos θ = (σ²ʷ − σ¹ʷ)/σ¹² and dθ/dc = −1/sin θ, in radians per unit σ:
+    dθ/dσ¹ʷ = 1/(σ¹² sin θ),  dθ/dσ²ʷ = −1/(σ¹² sin θ),  dθ/dσ¹² = cos θ/(σ¹² sin θ);
+    returned times 180/π. Keys: sigma_1w, sigma_2w, sigma_12.
     Undefined (infinite) at θ = 0° or 180°.
     """
     sigma_12, c = _young_cosine(sigma_12, sigma_1w, sigma_2w)
@@ -114,7 +115,7 @@ def _cap_dict(radius, theta, laplace):
 
 
 def circular_cap(area, theta_deg):
-    """2-D circular cap of area A on a flat wall, contact angle θ (METHOD.md §10.2).
+    """2-D circular cap of area A on a flat wall, contact angle θ (docs/method.md §10.2).
 
     A = R²(θ − sin θ cos θ)  ⇒  R = sqrt(A/(θ − sin θ cos θ));  height e = R(1 − cos θ);
     contact half-width a = R sin θ, base = 2a; max width = 2R if θ ≥ 90° else 2a;
@@ -128,7 +129,7 @@ def circular_cap(area, theta_deg):
 
 
 def spherical_cap(volume, theta_deg):
-    """3-D spherical cap of volume V on a flat wall, contact angle θ (METHOD.md §10.2 [3D]).
+    """3-D spherical cap of volume V on a flat wall, contact angle θ (docs/method.md §10.2).
 
     V = (π/3) R³ (1 − cos θ)² (2 + cos θ);  e = R(1 − cos θ);  a = R sin θ;  laplace = Δp/σ = 2/R.
     Same keys as :func:`circular_cap` (base and max_width are diameters).
@@ -144,7 +145,7 @@ def spherical_cap(volume, theta_deg):
 
 
 def cap_height_small_eotvos(R0, theta_deg):
-    """Paper eq. 10: height of the circular cap of area π R0²/2 (Eo ≪ 1).
+    """Paper eq. 10: height of the circular cap of area π R0²/2 (Eo ≪ 1; docs/method.md §10.3).
 
     e0 = R0 (1 − cos θ) sqrt(π / (2(θ − sin θ cos θ))).
     """
@@ -155,12 +156,13 @@ def cap_height_small_eotvos(R0, theta_deg):
 
 
 def capillary_length(sigma, delta_rho, g):
-    """Capillary length l_c = sqrt(σ/(Δρ g))."""
+    """Capillary length l_c = sqrt(σ/(Δρ g)) (docs/method.md §10.3)."""
     return math.sqrt(_positive("sigma", sigma) / (_positive("delta_rho", delta_rho) * _positive("g", g)))
 
 
 def puddle_height(sigma, delta_rho, g, theta_deg):
-    """Paper eq. 11: height of a large 2-D puddle (Eo ≫ 1), e_inf = 2 l_c sin(θ/2), l_c = sqrt(σ/(Δρ g))."""
+    """Paper eq. 11: height of a large 2-D puddle (Eo ≫ 1), e_inf = 2 l_c sin(θ/2), l_c = sqrt(σ/(Δρ g))
+    (docs/method.md §10.3)."""
     return 2.0 * capillary_length(sigma, delta_rho, g) * math.sin(_angle(theta_deg) / 2.0)
 
 
@@ -223,7 +225,7 @@ def _sessile_profile(log_k0, eotvos, theta):
 
 
 def sessile_drop_2d(eotvos, theta_deg=90.0, R0=1.0):
-    """Exact 2-D sessile drop under gravity of area A = π R0²/2 (METHOD.md §10.4).
+    """Exact 2-D sessile drop under gravity of area A = π R0²/2 (docs/method.md §10.4).
 
     Apex at the origin, z downwards, arc length s:  dx/ds = cos φ, dz/ds = sin φ,
     dφ/ds = κ0 + z/l_c², stop at φ = θ;  e = z_end, a = x_end, A = 2∫ x sin φ ds;
@@ -287,7 +289,8 @@ def sessile_drop_2d_profile(eotvos, theta_deg=90.0, R0=1.0, n=200):
 
 
 def sessile_drop_height_ratio(eotvos, theta_deg=90.0):
-    """e/e0: exact sessile-drop height (sessile_drop_2d) over the paper eq. 10 cap height e0."""
+    """e/e0: the exact sessile-drop height e of `sessile_drop_2d` over the cap height e0 of paper eq. 10
+    (`cap_height_small_eotvos` with R0 = 1), the ordinate of the paper's Fig. 7."""
     return sessile_drop_2d(eotvos, theta_deg)["height"] / cap_height_small_eotvos(1.0, theta_deg)
 
 
@@ -295,7 +298,7 @@ def sessile_drop_height_ratio(eotvos, theta_deg=90.0):
 
 
 def lamb_frequency(n, sigma, radius, rho_in, rho_out, dim=2):
-    """Inviscid angular frequency ω (rad/time) of mode n of a drop (METHOD.md §10.6).
+    """Inviscid angular frequency ω (rad/time) of mode n of a drop (docs/method.md §10.6).
 
     2-D: ω² = n(n² − 1) σ / ((ρi + ρo) R³)
     3-D: ω² = n(n − 1)(n + 1)(n + 2) σ / (R³ [(n + 1) ρi + n ρo])   (ρo = 0: Rayleigh)
@@ -315,7 +318,7 @@ def lamb_frequency(n, sigma, radius, rho_in, rho_out, dim=2):
 
 
 def lamb_damping(n, nu, radius, dim=2):
-    """Viscous amplitude decay rate γ of mode n of a drop in a passive ambient (METHOD.md §10.6).
+    """Viscous amplitude decay rate γ of mode n of a drop in a passive ambient (docs/method.md §10.6).
 
     2-D: γ = 2n(n − 1) ν/R² ;  3-D: γ = (n − 1)(2n + 1) ν/R².
     """
@@ -326,7 +329,7 @@ def lamb_damping(n, nu, radius, dim=2):
 
 
 def capillary_wave_frequency(k, sigma, rho_1, rho_2, depth_1=math.inf, depth_2=math.inf):
-    """Inviscid capillary-wave angular frequency (METHOD.md §10.7); k may be an array.
+    """Inviscid capillary-wave angular frequency (docs/method.md §10.7); k may be an array.
 
     ω² = σ k³ / (ρ1 coth(k H1) + ρ2 coth(k H2)),  deep layers (H = ∞): ω² = σ k³/(ρ1 + ρ2).
     """
@@ -350,7 +353,8 @@ def capillary_wave_frequency(k, sigma, rho_1, rho_2, depth_1=math.inf, depth_2=m
 
 
 def hydrostatic_pressure(y, rho, g, height, chi=0.0):
-    """Hydrostatic pressure in a layer of free-surface height H: p(y) = ρ g (H − y) + χ; y may be an array."""
+    """Hydrostatic pressure in a layer of free-surface height H: p(y) = ρ g (H − y) + χ; y may be an array
+    (docs/method.md §10.9)."""
     rho, g = _non_negative("rho", rho), _non_negative("g", g)
     p = rho * g * (float(height) - np.asarray(y, dtype=float)) + float(chi)
     return float(p) if p.ndim == 0 else p
