@@ -20,7 +20,7 @@ drop's dt_factor 0.25 is left to ``--full`` (4× the default's steps; see SCENES
 
 Classes (`classify`):
   unstable    `simulate` raised `SimulationError` — a non-finite value, a particle outside the
-              domain or inside a wall (bottom wall and lid, ``info["wall_y"]``/``["lid_y"]``), the
+              domain or inside a wall (φ > 0 of the scene's walls, `Scene.walls`), the
               density error max|ρ/ρ0 − 1| above DENSITY_BOUND, or a kinetic-energy blow-up — at any
               step; its cause and time are recorded. A wall-penetration failure is re-run with a
               tolerance of WALL_MARGIN_RERUN = dx/4 (``graze_check``) to tell a particle that grazes
@@ -225,8 +225,8 @@ def _worst(err, scene) -> list[dict]:
         for index, value in item["worst"]:
             entry = {"index": int(index), "phase": int(phase[index]) + 1, "x": float(x[index, 0]),
                      "y": float(x[index, 1]), "value": str(value)}
-            if str(value).startswith("y = "):  # wall_penetration: the height at the failing step
-                entry["y_fail"] = float(str(value)[4:])
+            if str(value).startswith("depth "):  # wall_penetration: the depth φ at the failing step
+                entry["depth_fail"] = float(str(value).split()[1])
             out.append(entry)
     return out
 
@@ -241,11 +241,10 @@ def graze_check(scene, t_end: float, span: float) -> dict:
     limits = failures.Limits(max_density_error=DENSITY_BOUND, wall_margin=WALL_MARGIN_RERUN)
     try:
         r = sphjax.simulate(scene, t_end, record_every=span, progress=False, limits=limits)
-        y = np.asarray(r.state.position, dtype=float)[fluid, 1]
+        phi = np.asarray(scene.walls.signed_distance(r.state.position), dtype=float)[fluid]
         return {"wall_margin_dx": WALL_MARGIN_RERUN, "cls": "finished", "t_reached": float(r.state.time),
                 "min_pressure": float(np.min(r.history["min_pressure"])),
-                "final_min_wall_distance_dx": float(min(np.min(y - scene.info["wall_y"]),
-                                                        np.min(scene.info.get("lid_y", np.inf) - y)) / scene.model.dx)}
+                "final_min_wall_distance_dx": float(np.min(-phi)) / scene.model.dx}
     except sphjax.SimulationError as e:
         return {"wall_margin_dx": WALL_MARGIN_RERUN, "cls": "failed", "cause": e.cause, "fail_time": float(e.time)}
 
@@ -263,9 +262,9 @@ def run_one(spec: dict, t_scale: float = 1.0, max_steps: int = MAX_STEPS) -> dic
         return rec
     # the observables of the wetting scenes are measured from snapshots afterwards (one jit per
     # particle layout instead of one per run)
-    scene = scene.replace(info=dict(scene.info, observables={}))
+    scene = scene.replace(observables=())
     dt = float(scene.params.dt)
-    limits = {k: float(v) for k, v in scene.info["dt_limits"].items()}
+    limits = {k: float(v) for k, v in scene.scales.dt_limits.items()}
     per_chunk = SCENES[key]["steps_per_chunk"]
     span = per_chunk * dt
     t_nominal = SCENES[key]["t_end"] * t_scale
@@ -273,10 +272,10 @@ def run_one(spec: dict, t_scale: float = 1.0, max_steps: int = MAX_STEPS) -> dic
     n_chunks = min(n_chunks, max(1, max_steps // per_chunk))
     t_end = n_chunks * span
     chi, dx = float(scene.params.chi), float(scene.model.dx)
-    rec.update(dt=dt, dt_stable=float(scene.info["dt_stable"]), dt_limits=limits,
+    rec.update(dt=dt, dt_stable=float(scene.scales.dt_stable), dt_limits=limits,
                dt_over_limit={k: dt / v for k, v in limits.items() if math.isfinite(v)},
                chi=chi, chi_multiple=chi / (INTERFACE_DIP / dx), p0=float(scene.params.p0),
-               sound_speed=float(scene.info["sound_speed"]), n_particles=int(scene.particles.n),
+               sound_speed=float(scene.scales.sound_speed), n_particles=int(scene.particles.n),
                t_nominal=t_nominal, t_end=t_end, truncated=t_end < t_nominal - 1e-9, steps_planned=n_chunks * per_chunk)
     every = max(1, n_chunks // 20)
     started = time.time()
@@ -300,9 +299,7 @@ def run_one(spec: dict, t_scale: float = 1.0, max_steps: int = MAX_STEPS) -> dic
                        fail_step=int(failed.step), message=str(failed).splitlines()[1].strip())
             rec["worst_particles"] = _worst(failed, scene)
             if failed.cause == "wall_penetration":  # how far beyond the surface at the failing step, in dx
-                y = np.array([w["y_fail"] for w in rec["worst_particles"]])
-                lid = scene.info.get("lid_y", math.inf)
-                rec["penetration_dx"] = float(np.max(np.maximum(scene.info["wall_y"] - y, y - lid)) / dx)
+                rec["penetration_dx"] = max(w["depth_fail"] for w in rec["worst_particles"]) / dx
         else:
             states = _late_states(path, t_end * 0.75)
             rec.update(measure(scene, states), n_measured=len(states))

@@ -68,9 +68,10 @@ def test_the_fluid_stays_above_the_wall(kw):
 def test_wall_scenes_name_their_lid(builder, kw, top):
     scene = builder(**kw)
     floor, lid = scene.walls.planes
-    assert floor.point[1] == 0.0 and lid.point[1] == pytest.approx(top)
+    assert floor.point[1] == 0.0 and floor.normal == (0.0, 1.0)
+    assert lid.point[1] == pytest.approx(top) and lid.normal == (0.0, -1.0)
     b = failures.bounds(scene, failures.Limits(), ke_bound=1.0)
-    assert float(b["wall_lo"]) == 0.0 and float(b["wall_hi"]) == pytest.approx(top)
+    np.testing.assert_allclose(np.asarray(b["wall_point"])[:, 1], [0.0, top])
     flags, _ = failures.step_flags(scene.state, scene.particles, scene.params, scene.model, b)
     assert not np.asarray(flags).any()  # the start is inside both walls
 
