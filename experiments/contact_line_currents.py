@@ -50,9 +50,9 @@ def slab(**kw):
     fluid = ~np.asarray(scene.particles.is_wall)
     in_slab = np.abs(x[:, 0] - scene.info["centre_x"]) < 0.5
     phase = np.where(fluid, np.where(in_slab, 0, 1), np.asarray(scene.particles.phase))
-    info = {k: v for k, v in scene.info.items() if k not in ("observables", "theory")}
+    info = {k: v for k, v in scene.info.items() if k != "theory"}
     return scene.replace(particles=scene.particles.replace(phase=jnp.asarray(phase, jnp.int32)),
-                         info=dict(info, observables={}, name="slab"))
+                         info=dict(info, name="slab"), observables=())
 
 
 def late_summary(result, t_late: float) -> dict:
