@@ -31,10 +31,11 @@ import jax
 import jax.numpy as jnp
 
 import sphjax
-from sphjax import kernels, rollout
+from sphjax import kernels
+from sphjax.engine import rollout
 from sphjax.neighbours import pair_geometry
 from sphjax.physics.forces import stress_pair_force, viscous_pair_force
-from sphjax.simulate import prepare
+from sphjax.engine import prepare
 
 from _machine import machine_info, timer, write_results
 

@@ -69,7 +69,7 @@ def child(kind: str, n_target: int, dtype: str, repeats: int, steps: int | None,
     import jax
     import jax.numpy as jnp
 
-    sim = importlib.import_module("sphjax.simulate")
+    sim = importlib.import_module("sphjax.engine")
     from sphjax import failures
 
     load_before = os.getloadavg()

@@ -26,8 +26,9 @@ import jax.numpy as jnp
 import numpy as np
 
 import sphjax
-from sphjax import rollout
-from sphjax.batch import allocate_batch, batch_params, sweep
+from sphjax.engine import rollout
+from sphjax.derivatives.batching import batch_params, sweep
+from sphjax.engine import allocate_batch
 from sphjax.integrate import initial_state
 
 OUT = pathlib.Path(__file__).parent / "results" / "sweep_bench.json"

@@ -60,7 +60,7 @@ def main():
     import jax
     import jax.numpy as jnp
 
-    sim = importlib.import_module("sphjax.simulate")
+    sim = importlib.import_module("sphjax.engine")
     import sphjax
     from sphjax import failures, neighbours
     from sphjax.integrate import verlet_step

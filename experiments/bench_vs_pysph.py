@@ -118,7 +118,7 @@ def ours_child(inv: int, h_factor: float, dtype: str, steps: int, repeats: int, 
     import jax.numpy as jnp
 
     import sphjax
-    sim = importlib.import_module("sphjax.simulate")
+    sim = importlib.import_module("sphjax.engine")
     from sphjax import failures
     scene = sphjax.scenes.square_drop(dx=1.0 / inv, h_factor=h_factor, dtype=dtype)
     state, nbrs = sim.prepare(scene)

@@ -28,7 +28,7 @@ import jax.numpy as jnp
 import numpy as np
 
 import sphjax
-from sphjax.simulate import prepare
+from sphjax.engine import prepare
 
 from _machine import machine_info, write_results
 

@@ -36,7 +36,8 @@ import jax.numpy as jnp
 import numpy as np
 
 import sphjax
-from sphjax import measured_window, rollout
+from sphjax.derivatives import window as measured_window
+from sphjax.engine import rollout
 from sphjax.drop_shape import contact_angle
 from sphjax.integrate import initial_state
 

@@ -62,7 +62,7 @@ def uniform_fluid(inv_dx: int, chi: float, eta: float = 0.1, lattice: str = "squ
 def run_lattice(inv_dx: int) -> dict:
     """The fastest growth rate of the uniform lattice for each of `LATTICE_VARIANTS` at Δx = 1/inv_dx."""
     import sphjax
-    from sphjax.linear_stability import linear_modes
+    from sphjax.derivatives import linear_modes
     chi0 = float(sphjax.scenes.sessile_drop(dx=1 / inv_dx).params.chi)
     rows = []
     for variant in LATTICE_VARIANTS:
@@ -127,7 +127,7 @@ def describe_modes(modes, x, phase, scene, kind: str) -> list[dict]:
 
 def run_drop(name: str) -> dict:
     import sphjax
-    from sphjax.linear_stability import linear_modes
+    from sphjax.derivatives import linear_modes
     inv_dx, kind, kw, measured_run = DROPS[name]
     scene = sphjax.scenes.sessile_drop(dx=1 / inv_dx, **kw)
     if kind == "free":

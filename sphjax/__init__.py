@@ -9,12 +9,9 @@ import jax
 jax.config.update("jax_enable_x64", True)  # float64 available; each scene picks its dtype
 
 from . import failures, io, observables, scenes, theory  # noqa: E402
-from .batch import sweep  # noqa: E402
+from .derivatives import calibrate, linear_modes, sensitivity, sweep  # noqa: E402
+from .engine import Result, SimulationError, resume, simulate  # noqa: E402
 from .model import Domain, Model, Params, Particles, Scene, State  # noqa: E402
-from .calibration import calibrate  # noqa: E402
-from .linear_stability import linear_modes  # noqa: E402
-from .sensitivity import sensitivity  # noqa: E402
-from .simulate import Result, SimulationError, resume, simulate  # noqa: E402
 
 __version__ = "0.1.0"
 __all__ = ["Domain", "Model", "Params", "Particles", "Scene", "State", "Result", "SimulationError",

@@ -283,7 +283,7 @@ def _build(name: str, settings: list[str]):
 def cmd_run(args) -> int:
     """Build (or resume), simulate writing ``.h5`` chunk by chunk, then ``.xdmf`` + ``.png``, print the summary."""
     from . import plotting
-    from .simulate import SimulationError, resume, simulate
+    from .engine import SimulationError, resume, simulate
     if args.records < 1:
         raise UsageError(f"--records must be >= 1, got {args.records}")
     if args.snapshot_every < 0:

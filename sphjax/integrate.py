@@ -1,5 +1,5 @@
-"""Time integration: velocity Verlet (kick–drift–kick) with density summation, METHOD.md §9,
-and the time-step criteria of METHOD.md §8."""
+"""Time integration: velocity Verlet (kick–drift–kick) with density summation, docs/method.md §9,
+and the time-step criteria of docs/method.md §8."""
 from __future__ import annotations
 
 import functools
@@ -22,8 +22,7 @@ def initial_state(state: State, nbrs, particles: Particles, params: Params, mode
 @functools.lru_cache(maxsize=32)
 def jitted_initial_state(model: Model):
     """`initial_state` jitted for ``model``: ``f(state, nbrs, particles, params) -> State``, for
-    host code. Run eagerly, its few hundred operations are dispatched one by one (10 s for the
-    default sessile drop, which jitting takes off the start of a run)."""
+    host code (run eagerly, its few hundred operations would be dispatched one by one)."""
     return jax.jit(lambda state, nbrs, particles, params: initial_state(state, nbrs, particles, params, model))
 
 
@@ -51,7 +50,7 @@ def verlet_step(search: NeighbourSearch):
 
 def time_step_limits(h: float, sound_speed: float, max_speed: float, nu_max: float,
                      gravity: float, sigma_max: float, rho_min: float) -> dict:
-    """The four criteria of METHOD.md §8 (a criterion that does not apply is ∞):
+    """The four criteria of docs/method.md §8 (a criterion that does not apply is ∞):
 
         acoustic   0.25 h/(c + |v|max)         viscous    0.125 h²/ν_max
         body force 0.25 (h/|g|)^(1/2)          capillary  0.25 (ρ_min h³/(2π σ_max))^(1/2)

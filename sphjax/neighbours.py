@@ -136,10 +136,6 @@ class NeighbourSearch:
         return self._fns.update(self._local(position), nbrs)
 
 
-def overflowed(nbrs) -> jax.Array:
-    return nbrs.did_buffer_overflow
-
-
 @jax.tree_util.register_dataclass
 @dataclasses.dataclass(frozen=True)
 class Pairs:

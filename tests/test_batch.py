@@ -1,4 +1,4 @@
-"""sphjax.batch.sweep: members equal single runs, parameter validation, sharded == unsharded."""
+"""sphjax.sweep (sphjax.derivatives.batching): members equal single runs, parameter validation, sharded == unsharded."""
 import json
 import os
 import subprocess
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import sphjax
-from sphjax.batch import batch_params, sweep
+from sphjax.derivatives.batching import batch_params, sweep
 
 T_END = 0.2  # 240 steps of the small sessile drop: short enough for CI
 
@@ -93,7 +93,7 @@ SHARDED = textwrap.dedent("""
     import json, sys
     import jax, jax.numpy as jnp, numpy as np
     import sphjax
-    from sphjax.batch import sweep
+    from sphjax.derivatives import sweep
     assert jax.device_count() == 2, jax.devices()
     scene = sphjax.scenes.sessile_drop(dx=1/15, box_width=2.0, box_height=1.0)
     values = jnp.asarray([0.0, 0.2, 0.4])              # 3 members on 2 devices: padded to 4

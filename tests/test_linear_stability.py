@@ -1,4 +1,4 @@
-"""sphjax.linear_stability: the linearised dynamics of a particle configuration.
+"""sphjax.derivatives.stability (linear_modes): the linearised dynamics of a particle configuration.
 
 The square lattice of one fluid (two phases of equal density and viscosity, no surface tension)
 in a periodic box is an exact equilibrium. Under the background pressure χ the pressure term is
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import sphjax
-from sphjax.linear_stability import MAX_UNKNOWNS, linear_modes, linearised_dynamics
+from sphjax.derivatives.stability import MAX_UNKNOWNS, linear_modes, linearised_dynamics
 
 BOX = 0.6  # 12 × 12 particles at Δx = 1/20: 576 unknowns
 

@@ -21,7 +21,7 @@ import pytest
 import sphjax
 from sphjax import cli, io
 from sphjax.scenes import periodic_drop, square_drop
-from sphjax.simulate import resume
+from sphjax.engine import resume
 
 DX = 1 / 20
 STEPS, RECORDS, SNAPSHOT_EVERY = 200, 20, 4

@@ -1,14 +1,13 @@
 """sphjax.sensitivity: autodiff through the window vs finite differences, forward == reverse,
 the batched equilibrium stencil vs single runs, and the calibration loop."""
-import importlib
 import math
 
 import numpy as np
 import pytest
 
 import sphjax
-from sphjax import calibration
-sens = importlib.import_module("sphjax.sensitivity")  # the module, even once sphjax.sensitivity is the function
+from sphjax.derivatives import calibration
+from sphjax.derivatives import slopes as sens
 
 # A short window straight from the initial rectangle (no equilibration): 0.1 time units =
 # 119 steps of the small sessile drop, f64. Short enough that the derivative is not chaotic.
@@ -76,12 +75,13 @@ def test_calibrate_loop_reaches_target(scene, monkeypatch):
     def theta(s1w):
         return 90.0 + 50.0 * (s1w - 0.5) + 3.0 * (s1w - 0.5) ** 2 + 2.0
 
-    def fake_sensitivity(current, t_end, wrt, return_state=False, **kw):
+    def fake_sensitivity(current, t_end, wrt, return_state=False, return_info=False, **kw):
         s = float(current.params.sigma_1w)
-        return theta(s), {"sigma_1w": 45.0}, current.state.replace(time=current.state.time * 0 + t_end)
+        return (theta(s), {"sigma_1w": 45.0}, current.state.replace(time=current.state.time * 0 + t_end),
+                {"noise": 0.0})
 
     def fake_measure(current, t_end, state=None, **kw):
-        return theta(float(current.params.sigma_1w)), state.replace(time=state.time * 0 + t_end)
+        return theta(float(current.params.sigma_1w)), state.replace(time=state.time * 0 + t_end), 0.0
 
     monkeypatch.setattr(calibration, "sensitivity", fake_sensitivity)
     monkeypatch.setattr(calibration, "measure", fake_measure)
@@ -95,7 +95,7 @@ def test_calibrate_loop_reaches_target(scene, monkeypatch):
 
 
 def test_stencil_slope_is_least_squares():
-    rows, which = sens._stencil(("sigma_1w", "sigma_2w"), [0.5, 0.5], 0.2, 5)
+    rows, which = sens.stencil(("sigma_1w", "sigma_2w"), [0.5, 0.5], 0.2, 5)
     assert rows.shape == (9, 2)  # centre + 4 offsets per name
     np.testing.assert_allclose(sorted(rows[1:5, 0]), [0.3, 0.4, 0.6, 0.7])
     assert np.all(rows[1:5, 1] == 0.5) and np.all(rows[5:, 0] == 0.5)

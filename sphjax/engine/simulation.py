@@ -4,17 +4,17 @@
     simulate(scene, t_end, out="drop.h5")       # written chunk by chunk, resumable
     resume("drop.h5")                           # continue a killed run, bit for bit
 
-Both check their input, plan the run (steps per chunk, records) and hand it to
-`sphjax.host_loop.HostLoop`: jitted chunks of `lax.scan` steps with failure checks every step,
-re-allocation, recording and file output between chunks.
+Both check their input, plan the run (steps per chunk, records) and hand it to `host.HostLoop`:
+guarded chunks of steps (`host.compiled_chunk`), re-allocation, recording and file output
+between chunks.
 
 Exact restarts. A checkpoint holds the state after the chunk (position, velocity, acceleration,
 density, pressure, time), the neighbour list as it is (indices, reference positions,
 capacities) and the loop counters; `resume` rebuilds the scene from the file, restores all of
 it and runs the same compiled chunk (same dt, same steps per chunk), so the resumed run
-computes exactly what the uninterrupted run computes — bit for bit on the same machine, not
-just to round-off. (Re-building the list at the restart instead would list the same pairs in a
-different order, and the pair sums would change in the last bits.)
+computes exactly what the uninterrupted run computes, bit for bit on the same machine.
+(Re-building the list at the restart instead would list the same pairs in a different order,
+and the pair sums would change in the last bits.)
 """
 from __future__ import annotations
 
@@ -24,16 +24,15 @@ import math
 from pathlib import Path
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 
-from . import failures, validation
-from .host_loop import HostLoop, Result, SimulationError, compiled_chunk, search_for, stack_rows
-from .integrate import jitted_initial_state
-from .model import Model, Scene, State
-from .observables import run_observables
-
-__all__ = ["simulate", "resume", "prepare", "plan_run", "Result", "SimulationError", "compiled_chunk"]
+from .. import failures, validation
+from ..integrate import jitted_initial_state
+from ..model import Scene, State
+from ..observables import SHAPE_OBSERVABLES, run_observables
+from .host import HostLoop
+from .neighbour_lists import allocate, restore
+from .result import Result, stack_rows
 
 
 def prepare(scene: Scene, extra_capacity: int = 0, state: State | None = None):
@@ -42,22 +41,10 @@ def prepare(scene: Scene, extra_capacity: int = 0, state: State | None = None):
     With ``state`` given, its acceleration, density and pressure are kept as they are (a state
     from a run carries those of its own step); otherwise they are computed from the positions.
     """
-    search = search_for(scene.model)
     if state is not None:
-        return state, search.allocate(state.position, extra_capacity=extra_capacity)
-    nbrs = search.allocate(scene.state.position, extra_capacity=extra_capacity)
+        return state, allocate(scene.model, state.position, extra_capacity)
+    nbrs = allocate(scene.model, scene.state.position, extra_capacity)
     return jitted_initial_state(scene.model)(scene.state, nbrs, scene.particles, scene.params), nbrs
-
-
-def _restore_nbrs(model: Model, stored: dict):
-    """A jax-md neighbour list equal to the stored one (same indices, reference positions and
-    capacities), so that the next updates and rebuilds are those of the original run."""
-    from jax_md.partition import PartitionError
-    template = search_for(model).allocate(stored["reference_position"] + jnp.asarray(model.domain.lo,
-                                                                                   stored["reference_position"].dtype))
-    return dataclasses.replace(template, idx=stored["idx"], reference_position=stored["reference_position"],
-                               max_occupancy=stored["max_occupancy"], cell_list_capacity=stored["cell_list_capacity"],
-                               error=PartitionError(jnp.zeros((), jnp.uint8)))
 
 
 def plan_run(t_start: float, t_end: float, dt: float, record_every: float | None, n_records: int) -> tuple[int, int]:
@@ -72,25 +59,48 @@ def plan_run(t_start: float, t_end: float, dt: float, record_every: float | None
     return steps_per_chunk, math.ceil(total_steps / steps_per_chunk)
 
 
-def _extra_observables(scene: Scene, observables: dict | None) -> dict:
+def recorded_observables(scene: Scene, observables: dict | None) -> dict:
+    """``{name: fn(state, scene)}`` a run records besides the built-in ones: the scene's shape
+    observables (``scene.observables``, names in `observables.SHAPE_OBSERVABLES`), then the
+    caller's ``observables`` dict (which may replace one of them)."""
     if observables is not None and not isinstance(observables, dict):
         raise TypeError(f"observables must be a dict {{name: fn(state, scene)}}, got {type(observables).__name__}")
-    merged = dict(scene.info.get("observables", {}), **(observables or {}))
+    unknown = [n for n in scene.observables if n not in SHAPE_OBSERVABLES]
+    if unknown:
+        raise ValueError(f"scene.observables: {unknown} are not shape observables; allowed: {sorted(SHAPE_OBSERVABLES)}")
+    merged = dict({n: SHAPE_OBSERVABLES[n] for n in scene.observables}, **(observables or {}))
     for name, fn in merged.items():
         if not callable(fn):
             raise TypeError(f"observables[{name!r}] must be a function fn(state, scene), got {type(fn).__name__}")
-    return {name: jax.jit(functools.partial(fn, scene=scene)) for name, fn in merged.items()}
+    return merged
 
 
-def _check_dt(scene: Scene, allow_unstable_dt: bool | None):
-    allow = scene.info.get("allow_unstable_dt", False) if allow_unstable_dt is None else allow_unstable_dt
-    dt, stable = float(scene.params.dt), scene.info.get("dt_stable")
-    if stable is not None:  # compare at the precision dt is stored in (a float32 dt rounds up)
-        stable = float(np.asarray(stable, dtype=scene.params.dt.dtype))
-    if stable is not None and dt > stable * (1.0 + 1e-9) and not allow:
-        raise ValueError(f"params.dt = {dt:.4g} exceeds the stable time step info['dt_stable'] = {float(stable):.4g} "
-                         f"(allowed: dt <= {float(stable):.4g}); build the scene with allow_unstable_dt=True or pass "
+def jitted_observables(scene: Scene, observables: dict) -> dict:
+    """Each ``fn(state, scene)`` jitted as ``f(state)`` with the scene closed over."""
+    return {name: jax.jit(functools.partial(fn, scene=scene)) for name, fn in observables.items()}
+
+
+def check_dt(scene: Scene, allow_unstable_dt: bool | None):
+    """Refuse ``params.dt`` above ``scene.scales.dt_stable`` unless allowed (``allow_unstable_dt``;
+    None: ``scene.scales.allow_unstable_dt``). No scales: nothing to check."""
+    scales = scene.scales
+    if scales is None:
+        return
+    allow = scales.allow_unstable_dt if allow_unstable_dt is None else allow_unstable_dt
+    dt = float(scene.params.dt)
+    stable = float(np.asarray(scales.dt_stable, dtype=scene.params.dt.dtype))  # a float32 dt rounds up
+    if dt > stable * (1.0 + 1e-9) and not allow:
+        raise ValueError(f"params.dt = {dt:.4g} exceeds the stable time step scene.scales.dt_stable = {stable:.4g} "
+                         f"(allowed: dt <= {stable:.4g}); build the scene with allow_unstable_dt=True or pass "
                          f"simulate(..., allow_unstable_dt=True) to run with it anyway")
+
+
+def check_schedule(t_start: float, t_end, record_every, n_records):
+    """Validate a run's end time and record schedule (names the argument and its range)."""
+    validation.require_number("t_end", t_end, lo=t_start, lo_open=True)
+    if record_every is not None:
+        validation.require_number("record_every", record_every, lo=0.0, lo_open=True)
+    validation.require_number("n_records", n_records, lo=1, integer=True)
 
 
 def simulate(scene: Scene, t_end: float, record_every: float | None = None, n_records: int = 50,
@@ -102,7 +112,8 @@ def simulate(scene: Scene, t_end: float, record_every: float | None = None, n_re
 
     record_every  time between records (default (t_end − t0) / n_records). Records fall on whole
                   steps (one record per jitted chunk), so the run ends less than one chunk past t_end.
-    observables   extra ``{name: fn(state, scene) -> array}`` recorded with the built-in ones.
+    observables   extra ``{name: fn(state, scene) -> array}`` recorded with the built-in ones and
+                  the scene's shape observables (``scene.observables``).
     progress      print a progress line (default: when the run has more than 20 records).
     out           HDF5 file written chunk by chunk (`sphjax.io` layout): history rows after every
                   chunk, a snapshot every ``snapshot_every`` records (None: only the final state)
@@ -111,9 +122,9 @@ def simulate(scene: Scene, t_end: float, record_every: float | None = None, n_re
     initial_state start from this `State` (its time, and its acceleration as it is: pass a
                   `Result.state`) instead of ``scene.state``; ``t_end`` is absolute.
     max_density_error, limits   failure bounds (`sphjax.failures.Limits`; max_density_error
-                  overrides the one in ``limits``; default 10 × the scene's δ, i.e. 0.1).
+                  overrides the one in ``limits``; default 10 × the scene's δ).
     check         False: no failure detection (the run goes on through NaN).
-    allow_unstable_dt  accept params.dt above ``info["dt_stable"]`` (None: the scene's choice).
+    allow_unstable_dt  accept params.dt above ``scene.scales.dt_stable`` (None: the scene's choice).
 
     Same scene, same arguments, same machine: bit-identical results (nothing is random).
     """
@@ -122,22 +133,19 @@ def simulate(scene: Scene, t_end: float, record_every: float | None = None, n_re
         validation.check_state(initial_state, scene.particles, scene.model, name="initial_state")
     start = scene.state if initial_state is None else initial_state
     t0 = float(start.time)
-    validation.require_number("t_end", t_end, lo=t0, lo_open=True)
-    if record_every is not None:
-        validation.require_number("record_every", record_every, lo=0.0, lo_open=True)
-    validation.require_number("n_records", n_records, lo=1, integer=True)
+    check_schedule(t0, t_end, record_every, n_records)
     if snapshot_every is not None:
         validation.require_number("snapshot_every", snapshot_every, lo=1, integer=True)
     validation.require_number("checkpoint_every", checkpoint_every, lo=1, integer=True)
     if out is not None and not isinstance(out, (str, Path)):
         raise TypeError(f"out must be a path (str or Path), got {type(out).__name__}")
-    _check_dt(scene, allow_unstable_dt)
+    check_dt(scene, allow_unstable_dt)
     limits = limits if limits is not None else failures.Limits()
     if not isinstance(limits, failures.Limits):
         raise TypeError(f"limits must be a sphjax.failures.Limits, got {type(limits).__name__}")
     if max_density_error is not None:
         limits = dataclasses.replace(limits, max_density_error=max_density_error)
-    extra = _extra_observables(scene, observables)
+    extra = jitted_observables(scene, recorded_observables(scene, observables))
 
     dt = float(scene.params.dt)
     steps_per_chunk, n_chunks = plan_run(t0, float(t_end), dt, record_every, n_records)
@@ -165,7 +173,7 @@ def resume(path, t_end: float | None = None, *, observables: dict | None = None,
     chunk, so it reproduces the uninterrupted run exactly. Extra observables the file records
     that the scene does not define must be passed again in ``observables``.
     """
-    from . import io
+    from .. import io
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"path: no such file: {path}")
@@ -181,7 +189,7 @@ def resume(path, t_end: float | None = None, *, observables: dict | None = None,
     if float(scene.params.dt) != run["dt"]:
         raise ValueError(f"the rebuilt scene has dt = {float(scene.params.dt)!r}, the file's run dt = {run['dt']!r}: "
                          f"cannot continue the run exactly")
-    extra = _extra_observables(scene, observables)
+    extra = jitted_observables(scene, recorded_observables(scene, observables))
     counters = dict(ck["meta"])
     state = ck["state"]
     history = io.read_history(path, counters["n_rows"])
@@ -205,8 +213,6 @@ def resume(path, t_end: float | None = None, *, observables: dict | None = None,
                  "rebuilds": counters["rebuilds"], "reallocations": counters["reallocations"],
                  "capacity": int(ck["nbrs"]["max_occupancy"]), "wall_time": 0.0, "resumed_from_step": counters["step"]}
         return Result(state, stack_rows(rows), scene, stats)
-    nbrs = _restore_nbrs(scene.model, ck["nbrs"])
+    nbrs = restore(scene.model, ck["nbrs"])
     loop = HostLoop(scene, run, counters, extra, progress, out=path, reopen=True)
     return loop.run(state, nbrs, rows=rows)
-
-

@@ -1,24 +1,17 @@
-"""The host loop of a run: jitted chunks of steps with failure checks, host work between chunks.
+"""The host loop of `simulate` and `resume`: guarded chunks, host work between them.
 
-Inside a chunk, every step's new state is checked by `sphjax.failures.step_flags` (NaN / Inf,
-particles outside the domain or inside a wall, density deviation, kinetic-energy blow-up: a few
-O(N) reductions, no host sync). At the first failing step the chunk freezes: the remaining steps
-of the scan are skipped (`lax.cond`) and the chunk returns the last good state, the first bad
-one and the number of good steps, so the failing step is known exactly without a replay.
-
-Between chunks, on the host: neighbour-list overflow -> re-allocate with more room and redo the
-chunk from its start (no step lost, none applied twice); a failure -> `SimulationError` naming
-the time, the step, the cause and the worst particles, with the last good state in ``.result``
-(and in the output file); then the chunk's observables are recorded, the output file extended
-(history rows, a snapshot every ``snapshot_every`` records and at the end, a checkpoint) and
-the progress line advanced.
-
-`simulate` and `resume` (sphjax.simulate) set up a run plan and counters and hand them to
-`HostLoop`.
+A chunk is `scan.chunked_scan` of the Verlet step with the failure guard
+(`sphjax.failures.step_flags` on every new state) and the built-in observables
+(`observables.run_observables`) of its last good state (`compiled_chunk`). Between chunks, on
+the host: a neighbour-list overflow re-allocates the list and redoes the chunk from its start
+(`neighbour_lists.with_room`: no step lost, none applied twice); a failure raises
+`SimulationError` naming the time, the step, the cause and the worst particles, with the last
+good state in ``.result`` (and in the output file); then the chunk's observables are recorded,
+the output file extended (history rows, a snapshot every ``snapshot_every`` records and at the
+end, a checkpoint) and the progress line advanced.
 """
 from __future__ import annotations
 
-import dataclasses
 import functools
 import math
 import sys
@@ -30,89 +23,47 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import failures
-from .integrate import verlet_step
-from .model import Model, Scene, State
-from .neighbours import NeighbourSearch
-from .observables import run_observables
-
-MAX_REALLOCATIONS_PER_CHUNK = 6
-
-
-class SimulationError(RuntimeError):
-    """A run failed; ``result`` holds everything computed up to the last good state.
-
-    ``cause``  the first failure cause by priority (`sphjax.failures.CAUSES`: "nan",
-               "left_domain", "wall_penetration", "density", "kinetic_energy"; or
-               "neighbour_overflow"); ``causes`` all causes raised at that step;
-    ``step``   the number of the failing step (the last good state is after step − 1);
-    ``time``   the time the failing step reached; ``worst`` `failures.diagnose` entries
-               (cause, text, worst particles); ``path`` the output file, if any.
-    """
-
-    def __init__(self, message: str, result: "Result", cause: str | None = None, step: int | None = None,
-                 time: float | None = None, causes: tuple = (), worst: list | None = None, path=None):
-        super().__init__(message)
-        self.result = result
-        self.cause = cause
-        self.causes = tuple(causes) or ((cause,) if cause else ())
-        self.step = step
-        self.time = time
-        self.worst = worst or []
-        self.path = path
-
-
-@dataclasses.dataclass
-class Result:
-    """Final `State`, the history of recorded observables (numpy arrays, one row per record),
-    the scene, and run statistics (steps, neighbour rebuilds and re-allocations, wall time)."""
-
-    state: State
-    history: dict
-    scene: Scene
-    stats: dict
+from .. import failures
+from ..model import Model, Scene, State
+from ..observables import run_observables
+from .neighbour_lists import MAX_REALLOCATIONS, NeighbourOverflow, allocate, with_room
+from .result import Result, SimulationError, stack_rows
+from .scan import chunked_scan
+from .steps import make_step
 
 
 @functools.lru_cache(maxsize=32)
-def search_for(model: Model) -> NeighbourSearch:
-    return NeighbourSearch(model)
+def failure_guard(model: Model) -> Callable:
+    """``guard(state, particles, params, bounds) -> (flags, ke, bad)``: `failures.step_flags`,
+    bad when any flag is raised and ``bounds["enabled"]``."""
+    def guard(state, particles, params, bounds):
+        flags, ke = failures.step_flags(state, particles, params, model, bounds)
+        return flags, ke, jnp.any(flags) & bounds["enabled"]
+
+    return guard
+
+
+@functools.lru_cache(maxsize=32)
+def builtin_observables(model: Model) -> Callable:
+    """``observe(state, particles, params)``: `observables.run_observables` of ``model``."""
+    return lambda state, particles, params: run_observables(state, particles, params, model)
 
 
 @functools.lru_cache(maxsize=32)
 def compiled_chunk(model: Model, n_steps: int) -> Callable:
-    """``chunk(state, nbrs, particles, params, bounds) -> dict`` with keys state (the last good
-    state), nbrs, overflow, overflow_at (the in-chunk index of the first overflowing step, −1
-    if none), rebuilds, failed, done (good steps), flags, bad_state (the first
-    failing state, if failed), ke_max (largest kinetic energy of the good steps), observables
-    (`run_observables` of ``state``). ``bounds`` come from `failures.bounds` plus "enabled"."""
-    search = search_for(model)
-    step = verlet_step(search)
+    """``chunk(state, nbrs, particles, params, bounds) -> dict``: ``n_steps`` guarded steps as one
+    chunk. Keys: state (the last good state), nbrs, overflow, overflow_at (the in-chunk index of
+    the first overflowing step, −1 if none), rebuilds, failed, done (good steps), flags,
+    bad_state (the first failing state, if failed), ke_max (largest kinetic energy of the good
+    steps), observables (`run_observables` of ``state``). ``bounds`` come from
+    `failures.bounds` plus "enabled"."""
+    run = chunked_scan(make_step(model), n_steps, chunk=n_steps, observe=builtin_observables(model),
+                       guard=failure_guard(model))
 
     def chunk(state, nbrs, particles, params, bounds):
-        def advance(c):
-            new_state, new_nbrs = step(c["state"], c["nbrs"], particles, params)
-            flags, ke = failures.step_flags(new_state, particles, params, model, bounds)
-            bad = jnp.any(flags) & bounds["enabled"]
-            rebuilt = jnp.any(new_nbrs.reference_position != c["nbrs"].reference_position)
-            overflowed = new_nbrs.did_buffer_overflow != 0
-            return dict(
-                state=jax.tree.map(lambda old, new: jnp.where(bad, old, new), c["state"], new_state),
-                nbrs=new_nbrs, overflow=c["overflow"] | overflowed,
-                overflow_at=jnp.where(overflowed & (c["overflow_at"] < 0), c["done"], c["overflow_at"]),
-                rebuilds=c["rebuilds"] + rebuilt.astype(jnp.int32), failed=bad, flags=flags,
-                bad_state=new_state, ke_max=jnp.where(bad, c["ke_max"], jnp.maximum(c["ke_max"], ke)),
-                done=c["done"] + (~bad).astype(jnp.int32))
-
-        def body(c, _):
-            return jax.lax.cond(c["failed"], lambda c: c, advance, c), None
-
-        carry = dict(state=state, nbrs=nbrs, overflow=jnp.zeros((), bool), overflow_at=-jnp.ones((), jnp.int32),
-                     rebuilds=jnp.zeros((), jnp.int32),
-                     failed=jnp.zeros((), bool), flags=jnp.zeros(len(failures.CAUSES), bool), bad_state=state,
-                     ke_max=jnp.zeros((), state.velocity.dtype), done=jnp.zeros((), jnp.int32))
-        c, _ = jax.lax.scan(body, carry, None, length=n_steps)
-        c["observables"] = run_observables(c["state"], particles, params, model)
-        return c
+        state, nbrs, aux = run(state, nbrs, particles, params, bounds)
+        observed = jax.tree.map(lambda a: a[0], aux.pop("observed"))
+        return dict(aux, state=state, nbrs=nbrs, observables=observed)
 
     return jax.jit(chunk)
 
@@ -123,22 +74,24 @@ def _flags_fn(model: Model) -> Callable:
 
 
 @functools.lru_cache(maxsize=32)
-def _observe_fn(model: Model) -> Callable:
-    return jax.jit(lambda state, particles, params: run_observables(state, particles, params, model))
+def observe_fn(model: Model) -> Callable:
+    """`run_observables` of ``model`` jitted: ``f(state, particles, params) -> dict``."""
+    return jax.jit(builtin_observables(model))
 
 
-def _progress(done: int, total: int, t: float, started: float):
+def progress_line(what: str, done: int, total: int, t: float, started: float):
+    """Rewrite the progress line on stderr: time, chunks done, elapsed and remaining seconds."""
     elapsed = _time.time() - started
     eta = elapsed / done * (total - done) if done else math.nan
-    sys.stderr.write(f"\r  t = {t:.4g}  [{done}/{total} chunks]  {elapsed:.0f} s elapsed, ~{eta:.0f} s left ")
+    sys.stderr.write(f"\r  {what}t = {t:.4g}  [{done}/{total} chunks]  {elapsed:.0f} s elapsed, ~{eta:.0f} s left ")
     sys.stderr.flush()
 
 
 class HostLoop:
-    """The host loop shared by `simulate` and `resume`."""
+    """The host loop shared by `simulate` and `resume` (module docstring)."""
 
     def __init__(self, scene: Scene, run: dict, counters: dict, extra: dict, progress, out=None, reopen=False):
-        from . import io
+        from .. import io
         self.scene, self.run_plan, self.c, self.extra = scene, run, counters, extra
         self.n_chunks = run["n_chunks"]
         self.progress = (self.n_chunks - counters["chunk"]) > 20 if progress is None else bool(progress)
@@ -179,13 +132,43 @@ class HostLoop:
             self.writer.append_rows(stack_rows(rows))
             self.c["n_rows"] += len(rows)
 
+    def _chunk(self, chunk, state, nbrs, bounds):
+        """One chunk with room: redo it from its start with a larger list while it overflowed.
+        An overflow that first appears in the failing step itself may be its consequence (a
+        particle thrown out of the box, NaN positions): redo once, and if it recurs report the
+        failure."""
+        sp, params = self.scene.particles, self.scene.params
+
+        def attempt(nb):
+            out = chunk(state, nb, sp, params, bounds)
+            return out, jax.device_get({k: out[k] for k in ("overflow", "overflow_at", "failed", "done", "flags",
+                                                             "rebuilds", "ke_max")})
+
+        def overflowed(out, k):
+            h = out[1]
+            same_step = bool(h["failed"]) and int(h["overflow_at"]) == int(h["done"])
+            return bool(h["overflow"]) and not (same_step and k > 0)
+
+        def reallocate(extra):
+            return allocate(self.scene.model, state.position, extra)
+
+        try:
+            (out, h), nbrs, k = with_room(attempt, nbrs, reallocate, overflowed=overflowed,
+                                          reallocations=self.c["reallocations"])
+        except NeighbourOverflow as err:
+            self.c["reallocations"] += MAX_REALLOCATIONS + 1
+            self._fail(state, state, err.nbrs, None, 0, self._rows, overflow=True)
+        self.c["reallocations"] += k
+        return out, h
+
     # -- the loop
 
     def run(self, state: State, nbrs, rows: list[dict]) -> Result:
         scene, sp = self.scene, self.scene.particles
+        self._rows = rows
         try:
             if self.c["chunk"] == 0 and not rows:  # a fresh run: record and check the initial state
-                obs = _observe_fn(scene.model)(state, sp, scene.params)
+                obs = observe_fn(scene.model)(state, sp, scene.params)
                 rows.append(self._row(state, obs))
                 self._write_rows(rows[-1:])
                 if self.writer is not None:
@@ -195,39 +178,21 @@ class HostLoop:
                     if np.asarray(flags).any():
                         self._fail(state, state, nbrs, np.asarray(flags), 0, rows, initial=True)
             chunk = compiled_chunk(scene.model, self.run_plan["steps_per_chunk"])
-            realloc_here = 0
             while self.c["chunk"] < self.n_chunks:
                 b = self._bounds()
-                out = chunk(state, nbrs, sp, scene.params, b)
-                overflow, overflow_at, failed, done, flags, rebuilds, ke_max = jax.device_get(
-                    (out["overflow"], out["overflow_at"], out["failed"], out["done"], out["flags"],
-                     out["rebuilds"], out["ke_max"]))
-                # An overflow before the failing step (or without failure) invalidates the steps
-                # after it: redo the chunk with a larger list. An overflow that first appears in
-                # the failing step itself may be its consequence (a particle thrown out of the
-                # box, NaN positions): redo once, and if it recurs report the failure.
-                same_step = bool(failed) and int(overflow_at) == int(done)
-                if overflow and not (same_step and realloc_here > 0):
-                    realloc_here += 1
-                    self.c["reallocations"] += 1
-                    if realloc_here > MAX_REALLOCATIONS_PER_CHUNK:
-                        self._fail(state, state, nbrs, None, 0, rows, overflow=True)
-                    extra_capacity = max(8, nbrs.idx.shape[1] // 4) * self.c["reallocations"]
-                    nbrs = search_for(scene.model).allocate(state.position, extra_capacity=extra_capacity)
-                    continue  # redo this chunk from its start with the larger list
-                realloc_here = 0
-                if failed:
-                    self._fail(out["state"], out["bad_state"], out["nbrs"], flags, int(done), rows, bounds=b,
-                               overflow_too=bool(overflow))
+                out, h = self._chunk(chunk, state, nbrs, b)
+                if h["failed"]:
+                    self._fail(out["state"], out["bad_state"], out["nbrs"], h["flags"], int(h["done"]), rows,
+                               bounds=b, overflow_too=bool(h["overflow"]))
                 state, nbrs = out["state"], out["nbrs"]
                 self.c["step"] += self.run_plan["steps_per_chunk"]
-                self.c["rebuilds"] += int(rebuilds)
-                self.c["ke_seen"] = max(self.c["ke_seen"], float(ke_max))
+                self.c["rebuilds"] += int(h["rebuilds"])
+                self.c["ke_seen"] = max(self.c["ke_seen"], float(h["ke_max"]))
                 self.c["chunk"] += 1
                 rows.append(self._row(state, out["observables"]))
                 self._after_chunk(state, nbrs, rows)
                 if self.progress:
-                    _progress(self.c["chunk"], self.n_chunks, float(state.time), self.started)
+                    progress_line("", self.c["chunk"], self.n_chunks, float(state.time), self.started)
             if self.progress:
                 sys.stderr.write("\n")
             stats = self._stats(nbrs)
@@ -246,7 +211,6 @@ class HostLoop:
                 except Exception:  # noqa: BLE001 - the original exception matters more
                     pass
             raise
-
     def _after_chunk(self, state: State, nbrs, rows: list[dict]):
         """Append the chunk's row, a snapshot (every snapshot_every records, and the last), and a
         checkpoint (every checkpoint_every records, and the last); the file is closed after."""
@@ -273,7 +237,7 @@ class HostLoop:
         t_good, t_bad = float(good.time), float(bad.time)
         if overflow:
             found = [{"cause": "neighbour_overflow", "worst": [],
-                      "text": f"the neighbour list overflowed {MAX_REALLOCATIONS_PER_CHUNK + 1} times in one chunk "
+                      "text": f"the neighbour list overflowed {MAX_REALLOCATIONS + 1} times in one chunk "
                               f"after re-allocations (capacity {int(nbrs.idx.shape[1])}): particles are piling up"}]
             step_bad, t_bad = step_good + 1, t_good + float(scene.params.dt)
         else:
@@ -283,7 +247,7 @@ class HostLoop:
                 found[-1]["text"] += " (the neighbour list also overflowed in this step)"
         cause = found[0]["cause"]
         if done > 0:  # the last good state lies inside the chunk: record it too
-            obs = _observe_fn(scene.model)(good, scene.particles, scene.params)
+            obs = observe_fn(scene.model)(good, scene.particles, scene.params)
             rows.append(self._row(good, obs))
         stats = dict(self._stats(nbrs), steps=step_good)
         result = Result(good, stack_rows(rows), scene, stats)
@@ -309,5 +273,3 @@ class HostLoop:
                               causes=tuple(f["cause"] for f in found), worst=found, path=self.path)
 
 
-def stack_rows(rows: list[dict]) -> dict:
-    return {k: np.stack([np.asarray(r[k]) for r in rows]) for k in rows[0]} if rows else {}

@@ -1,11 +1,13 @@
 """Calibration of one wall tension to a target contact angle (optax), on the measured window.
 
     fit = sphjax.calibrate(scene, target_angle=60.0, wrt="sigma_1w")
-    fit.value, fit.history["angle"], fit.young
+    fit.value, fit.history["angle"], fit.noise, fit.young
 
-Each optimiser step measures the equilibrium angle as `sphjax.sensitivity` does (a window
-started from the previous step's state, averaged over its end) and takes a Gauss–Newton step;
-see `calibrate`.
+Each optimiser step measures the equilibrium angle θ̄ as `sphjax.sensitivity` does (a window
+started from the previous step's state, averaged over its end), with its measurement noise
+SE(θ̄) (`window.noise`), and takes a Gauss–Newton step with a slope dθ/dσ from secants of the
+measured angles, from autodiff through the window, or from `sensitivity`; see `calibrate`.
+Which slope is the default is `DEFAULT_SLOPE`.
 """
 from __future__ import annotations
 
@@ -15,19 +17,23 @@ from typing import Callable
 
 import jax.numpy as jnp
 
-from .drop_shape import contact_angle
-from .measured_window import DEFAULTS, check_sigma_names, measure, param_names
-from .model import Params, Scene, State
-from .sensitivity import sensitivity
+from ..drop_shape import contact_angle
+from ..model import Params, Scene, State
+from .slopes import DEFAULT_METHOD, sensitivity
+from .window import DEFAULTS, check_sigma_names, measure, param_names
 
-__all__ = ["calibrate", "Calibration"]
+__all__ = ["calibrate", "Calibration", "DEFAULT_SLOPE", "SLOPES"]
+
+SLOPES = ("secant", "autodiff", "sensitivity")
+DEFAULT_SLOPE = "secant"  # how `calibrate` takes dθ/dσ unless told (see `calibrate`)
 
 
 @dataclasses.dataclass
 class Calibration:
     """Result of `calibrate`: the final parameter ``value`` (dict name -> float), the measured
     ``angle`` there, and ``history`` (lists per optimiser step: values (dict of lists), angle,
-    loss, grad (dθ/dσ per name), time (simulated time at the end of each step)), ``young``
+    loss, grad (dθ/dσ per name), noise (SE of each angle), time (simulated time at the end of
+    each step)), ``noise`` (SE(θ̄) of the final angle, degrees), ``young``
     (Young's-law value of the calibrated parameter for the target angle, if it applies),
     ``state`` (the final equilibrated state) and ``converged``."""
 
@@ -38,6 +44,7 @@ class Calibration:
     state: State
     converged: bool
     target: float
+    noise: float = math.nan
 
 
 def _young_value(scene: Scene, name: str, target: float, params: Params):
@@ -53,10 +60,11 @@ def _young_value(scene: Scene, name: str, target: float, params: Params):
 
 def calibrate(scene: Scene, target_angle: float, wrt: str = "sigma_1w", steps: int = 15, *,
               learning_rate: float = 1.0, optimizer=None, preconditioner: str | None = "gauss-newton",
-              slope: str = "secant", method: str = "equilibrium", mode: str = "forward",
+              slope: str = DEFAULT_SLOPE, method: str | None = None, mode: str = "forward",
               t_equilibrate: float = 6.0, t_relax: float = 0.0, window: float | None = None,
               average: float | None = None, damping: float | None = None, delta: float | None = None,
-              tol: float = 0.25, max_step: float = 0.25, observable: Callable = contact_angle,
+              tol: float = 0.25, noise_level: float = 2.0, max_step: float = 0.25,
+              observable: Callable = contact_angle,
               state: State | None = None, initial_slope: float | None = None,
               progress: bool = False) -> Calibration:
     """Fit one named σ (``wrt``) so that the simulated equilibrium angle hits ``target_angle``.
@@ -68,10 +76,13 @@ def calibrate(scene: Scene, target_angle: float, wrt: str = "sigma_1w", steps: i
       warm-start from the previous step's final state, relax for ``t_relax`` (default 0: the
       window itself is long enough, only its last ``average`` fraction is measured) with the new
       σ and run their measured window (each step costs ``t_relax + window``, not a full run);
-    * the slope dθ/dσ: at the first step from `sensitivity` (``method``, default the
-      equilibrium stencil); then ``slope="secant"`` (default) updates it from the last two
-      iterates (quasi-Newton: no derivative run per step), ``slope="sensitivity"`` recomputes
-      it with `sensitivity` at every step;
+    * the slope dθ/dσ (``slope``, default `DEFAULT_SLOPE`):
+      "secant": at the first step from `sensitivity` (``method``, default
+      `slopes.DEFAULT_METHOD`), then from the last two iterates (quasi-Newton: no
+      derivative run per step; the secant of two noisy angles is as noisy as their difference);
+      "autodiff": at every step forward mode through the window (`sensitivity` with
+      ``method="window", mode="forward"``: the angle and its exact derivative from one run, no
+      secant of noisy angles); "sensitivity": `sensitivity` with ``method`` at every step;
     * ``preconditioner="gauss-newton"`` (default) gives optax the Gauss–Newton direction
       ∇L / (2 (dθ/dσ)²) = (θ − θ*)/(dθ/dσ): with the default ``optax.sgd(learning_rate=1)``
       this is Newton's step on θ(σ) = θ*. ``preconditioner=None`` gives optax the plain
@@ -83,7 +94,10 @@ def calibrate(scene: Scene, target_angle: float, wrt: str = "sigma_1w", steps: i
       a staircase in σ (the contact line moves by whole particle spacings), so this keeps the
       iteration from cycling between two steps. If the target lies on a jump of the staircase
       the bracket closes on the jump and the angle stays as close as the discretisation allows;
-    * stops when |θ − θ*| < ``tol`` degrees, or after ``steps`` optimiser steps.
+    * stops when |θ − θ*| < max(``tol``, ``noise_level`` · SE(θ̄)) degrees, i.e. once the error is
+      inside the angle's measurement noise (SE(θ̄): the standard error of the window average
+      from its per-chunk samples, `window.noise`, which assumes independent samples; 2 ≈ a 95 %
+      interval), or after ``steps`` optimiser steps; ``noise_level=0`` stops on ``tol`` only.
 
     ``state``: start from this (equilibrated) state instead of equilibrating the scene's; with
     ``initial_slope`` (dθ/dσ in degrees per unit σ, e.g. from an earlier `sensitivity` call)
@@ -102,12 +116,16 @@ def calibrate(scene: Scene, target_angle: float, wrt: str = "sigma_1w", steps: i
         raise ValueError(f"calibrate: target_angle must be in (0, 180) degrees, got {target_angle!r}")
     if preconditioner not in ("gauss-newton", None):
         raise ValueError(f"preconditioner must be 'gauss-newton' or None, got {preconditioner!r}")
-    if slope not in ("secant", "sensitivity"):
-        raise ValueError(f"slope must be 'secant' or 'sensitivity', got {slope!r}")
+    if slope not in SLOPES:
+        raise ValueError(f"slope must be one of {SLOPES}, got {slope!r}")
+    if not (isinstance(noise_level, (int, float)) and noise_level >= 0):
+        raise ValueError(f"noise_level must be a number >= 0 (a multiple of the angle's standard error), "
+                         f"got {noise_level!r}")
     validation_steps = int(steps)
     if validation_steps < 0:
         raise ValueError(f"steps must be >= 0, got {steps}")
     target = float(target_angle)
+    method = DEFAULT_METHOD if method is None else method
     window = DEFAULTS["window"] if window is None else float(window)
     opt = optimizer if optimizer is not None else optax.sgd(learning_rate)
     opt = optax.chain(opt, optax.clip(max_step))
@@ -116,7 +134,7 @@ def calibrate(scene: Scene, target_angle: float, wrt: str = "sigma_1w", steps: i
     opt_state = opt.init(value)
     s12 = float(scene.params.sigma_12)
     other = {"sigma_1w": "sigma_2w", "sigma_2w": "sigma_1w"}.get(name)
-    hist = {"values": {name: []}, "angle": [], "loss": [], "grad": {name: []}, "time": []}
+    hist = {"values": {name: []}, "angle": [], "loss": [], "grad": {name: []}, "noise": [], "time": []}
     converged, g = False, (None if initial_slope is None else float(initial_slope))
     warm = state is not None
     below, above = None, None  # bracket: (σ, θ) with θ < θ* and with θ > θ*
@@ -125,14 +143,17 @@ def calibrate(scene: Scene, target_angle: float, wrt: str = "sigma_1w", steps: i
         start = scene.state if state is None else state
         relax = t_relax if (warm or k > 0) else t_equilibrate
         t_end = float(start.time) + relax + window
-        if g is None or (slope == "sensitivity" and k > 0):
-            angle, grads, state = sensitivity(current, t_end, wrt=names, mode=mode, method=method, window=window,
-                                              average=average, damping=damping, delta=delta, state=state,
-                                              observable=observable, return_state=True)
-            g = grads[name]
+        window_args = dict(window=window, average=average, damping=damping, state=state, observable=observable)
+        if slope == "autodiff":
+            angle, grads, state, info = sensitivity(current, t_end, wrt=names, mode="forward", method="window",
+                                                    return_state=True, return_info=True, **window_args)
+            g, se = grads[name], info["noise"]
+        elif g is None or (slope == "sensitivity" and k > 0):
+            angle, grads, state, info = sensitivity(current, t_end, wrt=names, mode=mode, method=method, delta=delta,
+                                                    return_state=True, return_info=True, **window_args)
+            g, se = grads[name], info["noise"]
         else:
-            angle, state = measure(current, t_end, window=window, average=average, damping=damping, state=state,
-                                   observable=observable)
+            angle, state, se = measure(current, t_end, **window_args)
             dv = float(value[0]) - hist["values"][name][-1] if k > 0 else 0.0
             if abs(dv) > 1e-4:
                 secant = (angle - hist["angle"][-1]) / dv
@@ -144,11 +165,12 @@ def calibrate(scene: Scene, target_angle: float, wrt: str = "sigma_1w", steps: i
         hist["angle"].append(angle)
         hist["loss"].append(loss)
         hist["grad"][name].append(g)
+        hist["noise"].append(se)
         hist["time"].append(float(state.time))
         if progress:
             print(f"  calibrate step {k}: {name} = {v_now:.5f}  θ = {angle:.3f}°  "
-                  f"dθ/d{name} = {g:.2f} °/σ  loss = {loss:.4g}", flush=True)
-        if abs(angle - target) < tol:
+                  f"± {se:.3f}°  dθ/d{name} = {g:.2f} °/σ  loss = {loss:.4g}", flush=True)
+        if abs(angle - target) < tol or (noise_level and abs(angle - target) < noise_level * se):
             converged = True
             break
         if k == validation_steps:
@@ -184,4 +206,4 @@ def calibrate(scene: Scene, target_angle: float, wrt: str = "sigma_1w", steps: i
         value = jnp.clip(jnp.asarray([proposal]), lo, hi)
     young = {name: _young_value(scene, name, target, scene.params)}
     return Calibration(value={name: float(hist["values"][name][-1])}, angle=hist["angle"][-1], history=hist,
-                       young=young, state=state, converged=converged, target=target)
+                       young=young, state=state, converged=converged, target=target, noise=hist["noise"][-1])

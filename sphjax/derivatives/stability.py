@@ -14,12 +14,12 @@ round-off, ``Re s`` its growth rate. `linear_modes` returns the rightmost eigenv
 eigenvectors, so that a run's growth "from nothing" can be named (which particles, which
 symmetry) without running it to t = 40.
 
-The eigenproblem is dense: 2·d·n_fluid unknowns, O((2 d n)³) work, `MAX_UNKNOWNS` at most. On
-this project's 2-core machine: 6 s for 144 particles, 2.6 min for 1 600 (Jacobian 49 s,
-eigenproblem 107 s), 10 min for 1 800 with another run sharing the cores. The base state
-should be at rest or nearly so (a relaxed drop); about a moving state the rates describe only
-times short against its change. What the rates of the square lattice and of the relaxed drops are, and how
-they compare with the growth measured in long runs: experiments/README.md, "Linear stability".
+The eigenproblem is dense: 2·d·n_fluid unknowns, O((2 d n)³) work and O((2 d n)²) memory,
+`MAX_UNKNOWNS` at most; the Jacobian costs 2·d·n tangents of one force evaluation. The base
+state should be at rest or nearly so (a relaxed drop); about a moving state the rates describe
+only times short against its change. The rates of the square lattice and of the relaxed drops,
+and how they compare with the growth measured in long runs: experiments/README.md, "Linear
+stability".
 """
 from __future__ import annotations
 
@@ -29,11 +29,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .model import Scene, State
-from .neighbours import NeighbourSearch
-from .physics.forces import acceleration
+from ..engine import allocate
+from ..model import Scene, State
+from ..physics.forces import acceleration
 
-MAX_UNKNOWNS = 16_000  # 2·d·n_fluid: the system (2 GB of float64) and its eigenvectors (4 GB of complex128)
+MAX_UNKNOWNS = 16_000  # 2·d·n_fluid: the dense system (float64) and its eigenvectors (complex128) in memory
 
 
 @dataclasses.dataclass(frozen=True)
@@ -71,7 +71,7 @@ def linearised_dynamics(scene: Scene, state: State | None = None, batch: int = 1
     if 2 * d * n > MAX_UNKNOWNS:
         raise ValueError(f"linear stability: 2·d·n_fluid = {2 * d * n} unknowns; allowed at most "
                          f"MAX_UNKNOWNS = {MAX_UNKNOWNS} (the eigenproblem is dense): use a coarser dx or a smaller box")
-    nbrs = NeighbourSearch(model).allocate(state.position)
+    nbrs = allocate(model, state.position)
     x0, v0 = state.position, state.velocity
 
     def fluid_acceleration(xf, vf):

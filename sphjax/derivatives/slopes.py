@@ -1,62 +1,38 @@
-"""Derivatives of the equilibrium contact angle with respect to the wall tensions, and calibration.
+"""Derivatives of the equilibrium contact angle with respect to the wall tensions.
 
     angle, grads = sphjax.sensitivity(scene, t_end=8.0, wrt=("sigma_1w", "sigma_2w"))
     grads["sigma_1w"]                     # dθ/dσ¹ʷ in degrees per unit σ
-    fit = sphjax.calibrate(scene, target_angle=60.0, wrt="sigma_1w")
-    fit.value, fit.history["angle"]
 
-Why not differentiate the whole run. The angle after K steps from the initial rectangle is a
-function of σ, but its derivative through K steps of particle dynamics is not the derivative of
-the equilibrium angle (a smooth function of σ: Young's law), which is what users want. On a toy
-model it grew exponentially with K (chaos, ../shared/reference/JAX-NOTES.md); on the sessile
-drop it matches small-step finite differences for 12 000 steps but is the pinned response below
-and turns erratic after t ≈ 7 (``experiments/results/gradient_raw.json``).
-
-What the measurements show (``experiments/gradient_study.py``; small sessile drop, Δx = 1/15,
-variant B, θ = 90°, Young: dθ/dσ¹ʷ = 57.3 °/σ):
-
-* the exact derivative of the simulation (forward = reverse = central differences with a small
-  step, to 1e-4) is 13–15 °/σ after one time unit and then drifts (to < 0 after 2.5 units of a
-  window started at equilibrium): the contact line is *pinned* under infinitesimal changes of σ.
-  Wall particles take the image phase of their nearest fluid particle — a discrete choice — so
-  the contact line moves in whole particle spacings and the tangent cannot see it move;
-* the angle after a finite change of σ is a staircase (steps of ~9° at Δx = 1/15, reached after
-  2.5–5 time units); the slope of the staircase over ±0.2 in σ is 54–55 °/σ (−4 to −6 %).
-
-Two ways of measuring it.
-
-``method="equilibrium"`` (the default):
+What is wanted is the derivative of the *equilibrium* angle (a smooth function of σ: Young's
+law, docs/method.md §7.1), not the derivative of the angle after K steps of particle dynamics
+from the initial rectangle, which is chaotic for long runs. Both methods below therefore work
+on a measured window (`sphjax.derivatives.window`):
 
 1. equilibrate: run from the scene's state to ``t_end − window`` with the scene's σ, no
-   derivative (a plain jitted rollout);
-2. measured window: from that state run ``window`` time units for a small batch of
-   coefficients around σ (one vmapped batch, `rollout.batched_step`), each member's angle
-   averaged over the last ``average`` fraction of the window;
-3. the least-squares slope of those angles against σ (a smoothed central difference).
+   derivative;
+2. measured window: from that state run ``window`` time units, the angle averaged over the
+   last ``average`` fraction of the window (θ̄; its standard error SE(θ̄) is in ``info``).
+
+``method="equilibrium"`` (the finite stencil): step 2 for a small batch of coefficients around
+σ (one vmapped batch, the centre and ``points`` − 1 offsets in [−δ, δ] per name), and the
+least-squares slope of θ̄ against σ (a smoothed central difference). It measures the slope of
+the angle the window reaches over a finite range of σ; δ must exceed the σ-width of one step
+of the contact line where the line moves by whole particle spacings (the paper's
+nearest-neighbour image phase, ``contact_line="image"``: the simulated equilibrium angle is a
+staircase in σ whose exact derivative is the pinned response).
 
 ``method="window"``: step 2 for the scene's σ only, differentiated (the state entering the
 window held fixed, `stop_gradient`; the window optionally damped) in forward mode
 (``jax.jacfwd``: one tangent per parameter, no tape) or reverse mode (``jax.jacrev`` through
-the checkpointed chunks of `sphjax.rollout`: memory ~ chunks + chunk length carries). It is
-exactly the derivative of a well-defined procedure (forward = reverse = `finite_difference`
-with a small step, to 1e-3). Whether that is the equilibrium sensitivity depends on the wall
-treatment and on the state entering the window:
-
-* with the paper's nearest-neighbour image phase (``contact_line="image"``) the wall colour
-  is a discrete choice, the contact line moves in whole particle spacings, and the exact
-  derivative is the response of a *pinned* contact line (13–15 °/σ for Young's 57.3);
-* with the smooth image colour (the scenes' default) the contact line moves continuously and
-  the derivative sees it: 59.1 °/σ for Young's 57.3 at σ¹ʷ = σ²ʷ = 0 (Δx = 1/15); but from a
-  drop still relaxing into the window (σ¹ʷ = σ²ʷ = 1, angle rising from 83.6° at the window's
-  start) it gave 103 °/σ, where the stencil gave 64 (notebooks/calibration.ipynb).
-
-So the stencil, which measures the slope of the angle the window reaches over a finite range
-of σ, stays the default: it is the more robust estimate of the equilibrium slope (+12 % on
-that case), and the only one for the image phase.
+checkpointed chunks: memory ~ chunks + chunk length carries). It is exactly the derivative of a
+well-defined procedure (forward = reverse = `finite_difference` with a small step). With a
+smooth wall colour (``contact_line="smooth_image"``) the contact line moves continuously and the
+derivative sees it; with the image phase it is the response of a pinned contact line.
 
 Both are valid only when the state entering the window is equilibrated (kinetic energy decayed)
 and the window is long enough for the drop to re-settle: check by comparing two window lengths
-(and, for the stencil, two values of delta).
+(and, for the stencil, two values of delta). Which method is the default is `DEFAULT_METHOD`;
+the comparison behind it: experiments/README.md, "Derivatives".
 
 ``method="raw"`` differentiates the whole run from the scene's state (for studies; chaotic for
 long runs).
@@ -69,22 +45,23 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import rollout
-from .drop_shape import contact_angle
-from .measured_window import (DEFAULTS, Observable, Plan, batched_window_fn, check_sigma_names, equilibrate, evaluate,
-                              make_plan, observable_for, param_names, window_average, window_fns)
-from .model import Scene, State
+from ..drop_shape import contact_angle
+from ..engine.neighbour_lists import broadcast
+from ..model import Scene, State
+from .window import (DEFAULTS, Observable, Plan, batched_window, check_sigma_names, equilibrate, evaluate, make_plan,
+                     noise, observable_for, param_names, values_of, window_average, window_fns)
 
-__all__ = ["sensitivity", "finite_difference", "DEFAULTS"]
+__all__ = ["sensitivity", "finite_difference", "DEFAULT_METHOD", "METHODS", "MODES"]
 
 MODES = ("forward", "reverse")
 METHODS = ("equilibrium", "window", "raw")
+DEFAULT_METHOD = "equilibrium"  # the method `sensitivity` uses unless told (module docstring)
 
 
 # ----------------------------------------------------------------------------- the equilibrium stencil
 
 
-def _stencil(names, values, delta: float, points: int):
+def stencil(names, values, delta: float, points: int):
     """Members of the equilibrium stencil: ``(rows[B, n_names], which)``. Row 0 is the centre;
     then, for each name in turn, the nonzero offsets of ``linspace(−δ, δ, points)`` applied to
     that name alone. ``which[k] = (name index, offset)`` ((−1, 0) for the centre)."""
@@ -105,23 +82,12 @@ def _equilibrium_sensitivity(scene, names, values, state0, plan: Plan, obs: Obse
                              points: int):
     """Angle at the centre and the least-squares slope of the window-averaged angle over the
     stencil of each name (central difference for points = 2 or 3), all members in one batch."""
-    rows, which = _stencil(names, np.asarray(values), delta, points)
+    rows, which = stencil(names, np.asarray(values), delta, points)
     B = rows.shape[0]
     dtype = scene.params.sigma.dtype
-    params_b = jax.tree.map(lambda a: jnp.broadcast_to(a, (B,) + a.shape), scene.params)
+    params_b = broadcast(scene.params, B)
     params_b = params_b.replace(**{n: jnp.asarray(rows[:, i], dtype) for i, n in enumerate(names)})
-    states = jax.tree.map(lambda a: jnp.broadcast_to(a, (B,) + jnp.shape(a)), state0)
-    fn = batched_window_fn(scene.model, plan.n_window, plan.chunk, plan.damping, obs)
-    extra = 8
-    for attempt in range(rollout.MAX_REALLOCATIONS + 1):
-        nb = rollout.allocate(scene.model, state0.position, extra)
-        nbrs = jax.tree.map(lambda a: jnp.broadcast_to(a, (B,) + jnp.shape(a)), nb)
-        final, nbrs_out, samples = fn(states, nbrs, scene.particles, params_b)
-        if not bool(jnp.any(nbrs_out.did_buffer_overflow != 0)):
-            break
-        extra = max(8, nb.idx.shape[1] // 4) * (attempt + 2)
-    else:
-        raise RuntimeError("the neighbour list kept overflowing in the measured window")
+    final, samples = batched_window(scene, broadcast(state0, B), params_b, plan, obs)
     averaged = np.asarray(window_average(samples, plan.average))  # [B]
     if not np.all(np.isfinite(averaged)):
         raise FloatingPointError(f"sensitivity: non-finite window angles {averaged}")
@@ -131,7 +97,8 @@ def _equilibrium_sensitivity(scene, names, values, state0, plan: Plan, obs: Obse
         x = rows[idx, i] - rows[0, i]
         y = averaged[idx]
         grads[n] = float(np.sum((x - x.mean()) * (y - y.mean())) / np.sum((x - x.mean()) ** 2))
-    info = {"members": rows.tolist(), "angles": averaged.tolist(), "samples": np.asarray(samples).T.tolist()}
+    info = {"members": rows.tolist(), "angles": averaged.tolist(), "samples": np.asarray(samples).T.tolist(),
+            "noise": float(noise(np.asarray(samples)[:, 0], plan.average))}
     return float(averaged[0]), grads, jax.tree.map(lambda a: a[0], final), info
 
 
@@ -139,7 +106,7 @@ def _equilibrium_sensitivity(scene, names, values, state0, plan: Plan, obs: Obse
 
 
 def sensitivity(scene: Scene, t_end: float, wrt: str | Sequence[str] = ("sigma_1w", "sigma_2w"),
-                mode: str = "forward", *, method: str = "equilibrium", window: float | None = None,
+                mode: str = "forward", *, method: str = DEFAULT_METHOD, window: float | None = None,
                 average: float | None = None, damping: float | None = None, delta: float | None = None,
                 points: int | None = None, state: State | None = None, observable: Callable = contact_angle,
                 chunk: int | None = None, return_state: bool = False, return_info: bool = False):
@@ -150,33 +117,30 @@ def sensitivity(scene: Scene, t_end: float, wrt: str | Sequence[str] = ("sigma_1
     t_end       the end of the measured window (absolute time). The run is equilibrated without
                 derivatives up to ``t_end − window``; the window starts from that state.
     wrt         a named σ entry or several (``"sigma_1w"``, ``("sigma_1w", "sigma_2w")``, ...).
-    method      "equilibrium" (default): the stencil below; "window" or "raw": autodiff.
-                "window": autodiff through the measured window (``mode`` forward or reverse): the
-                exact derivative of the window procedure; with the smooth image colour and an
-                equilibrated state it approaches the equilibrium sensitivity (module docstring).
-                "equilibrium": the window is run for a batch of coefficients, the centre and σ +
-                ``points`` − 1 offsets in [−δ, δ] per name (default δ = 0.2, points = 5: offsets
-                ±0.1, ±0.2; one vmapped batch), and the least-squares slope of the window-averaged
-                angle against σ is returned (a central difference for points = 2 or 3). δ must
-                exceed the σ-width of one step of the contact line where it moves by whole
-                particle spacings (the "image" phase: the simulated equilibrium angle is then a
-                staircase in σ, steps of ~9° at Δx = 1/15, whose smoothed slope is the
-                equilibrium sensitivity, while its exact derivative is the pinned response).
-                "raw": autodiff through the whole run (for studies; chaotic for long runs).
-    mode        for "window" and "raw": "forward" (`jax.jacfwd`, one tangent per name, no tape) or
-                "reverse" (`jax.jacrev` through checkpointed chunks). Both agree to round-off.
-                Ignored by "equilibrium".
-    window, average, damping   the measured window: its length (time, default 6: the perturbed
-                drop needs 3–5 time units to re-pin at Δx = 1/15), the fraction of it over which
+    method      "equilibrium": the finite stencil, "window": autodiff through the measured
+                window, "raw": autodiff through the whole run (module docstring); the default
+                is `DEFAULT_METHOD`. Choose "window" for the exact derivative of the window
+                procedure (smooth wall colour, equilibrated state); "equilibrium" where the
+                contact line moves in whole particle spacings (the image phase).
+    mode        for "window" and "raw": "forward" (`jax.jacfwd`, one tangent per name, no tape;
+                cheaper for a few names) or "reverse" (`jax.jacrev` through checkpointed chunks;
+                cheaper for many). Both agree to round-off. Ignored by "equilibrium".
+    window, average, damping   the measured window: its length (time, default 6; it must be
+                long enough for the perturbed drop to re-settle), the fraction of it over which
                 the angle is averaged (default ¼), the velocity damping rate in it (default 0;
                 a static equilibrium is unchanged by damping).
-    delta, points  the stencil of "equilibrium" (see above).
+    delta, points  the stencil of "equilibrium": ``points`` values of each σ in [σ − δ, σ + δ]
+                (default δ = 0.2, points = 5: offsets ±0.1, ±0.2), all members one vmapped
+                batch; the slope is the least-squares fit of θ̄ against σ (a central
+                difference for points = 2 or 3).
     state       start from this state (e.g. a previous result's) instead of the scene's.
     observable  ``fn(state, scene) -> scalar`` (default: the contact angle).
     chunk       steps per (checkpointed) chunk of the window (default ≈ √steps); the angle is
                 sampled once per chunk for the window average.
     return_state  also return the centre member's final state (warm start for the next call).
-    return_info   also return a dict (members, their window angles and samples, for "equilibrium").
+    return_info   also return a dict: method, t_window_start, the per-chunk samples of the
+                window, ``noise`` (SE(θ̄) of the centre angle, `window.noise`), and for
+                "equilibrium" the members and their window angles.
 
     Valid when the state entering the window is equilibrated (kinetic energy decayed) and the
     window is long enough for the drop to re-settle after the change of σ: check by comparing two
@@ -207,7 +171,7 @@ def sensitivity(scene: Scene, t_end: float, wrt: str | Sequence[str] = ("sigma_1
     plan = make_plan(scene, t0, float(t_end), window, average, damping, chunk, method)
     obs = observable_for(observable, scene)
     params = scene.params
-    values = jnp.asarray([params.__getattr__(n) for n in names], dtype=params.sigma.dtype)
+    values = values_of(params, names)
     info = {"method": method, "t_window_start": None}
     state0 = start if method == "raw" else equilibrate(scene, params, state, plan.n_eq)
     info["t_window_start"] = float(state0.time)
@@ -223,6 +187,7 @@ def sensitivity(scene: Scene, t_end: float, wrt: str | Sequence[str] = ("sigma_1
             raise FloatingPointError(f"sensitivity: non-finite result (angle {float(value)}, derivatives {jac})")
         grads = {n: float(jac[i]) for i, n in enumerate(names)}
         value = float(value)
+        info.update(samples=np.asarray(aux["observed"]).tolist(), noise=noise(aux["observed"], plan.average))
     out = (value, grads)
     if return_state:
         out = out + (final,)
@@ -253,7 +218,7 @@ def finite_difference(scene: Scene, t_end: float, wrt: str | Sequence[str] = ("s
     plan = make_plan(scene, float(start.time), float(t_end), window, average, damping, chunk, method)
     obs = observable_for(observable, scene)
     params = scene.params
-    values = jnp.asarray([params.__getattr__(n) for n in names], dtype=params.sigma.dtype)
+    values = values_of(params, names)
     fns = window_fns(scene, names, plan, obs, method)
     state0 = start if method == "raw" else equilibrate(scene, params, state, plan.n_eq)
     centre = float(evaluate(fns, "value", values, state0, scene, params)[0])
