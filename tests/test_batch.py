@@ -26,6 +26,7 @@ def swept():
     return scene, values, sweep(scene, T_END, n_records=3, sigma_1w=jnp.asarray(values))
 
 
+@pytest.mark.slow
 def test_batched_shapes(swept):
     scene, values, res = swept
     B, N = len(values), scene.particles.n
@@ -39,6 +40,7 @@ def test_batched_shapes(swept):
     assert res.stats["batch_size"] == B
 
 
+@pytest.mark.slow
 def test_members_equal_single_runs(swept):
     scene, values, res = swept
     for i, s in enumerate(values):
@@ -53,6 +55,7 @@ def test_members_equal_single_runs(swept):
             np.testing.assert_allclose(res.history[key][i], arr, rtol=1e-9, atol=1e-11, err_msg=key)
 
 
+@pytest.mark.slow
 def test_members_differ(swept):
     _, _, res = swept
     assert np.abs(res.state.position[0] - res.state.position[1]).max() > 1e-6
@@ -108,6 +111,7 @@ SHARDED = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 def test_sharded_sweep_equals_unsharded():
     env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2", JAX_PLATFORMS="cpu")
     proc = subprocess.run([sys.executable, "-c", SHARDED], capture_output=True, text=True, env=env, timeout=600)

@@ -112,6 +112,7 @@ def killed_file(tmp_path_factory):
     return path
 
 
+@pytest.mark.slow
 def test_killed_file_is_readable_up_to_its_last_chunk(killed_file, reference):
     ref, ref_path = reference
     data = io.read_result(killed_file)
@@ -124,6 +125,7 @@ def test_killed_file_is_readable_up_to_its_last_chunk(killed_file, reference):
     assert not killed_file.with_suffix(".png").exists()
 
 
+@pytest.mark.slow
 def test_resume_matches_the_uninterrupted_run(killed_file, reference, tmp_path):
     ref, ref_path = reference
     copy = tmp_path / "copy.h5"

@@ -24,6 +24,7 @@ def forward(scene):
     return sens.sensitivity(scene, T_END, method="window", window=WINDOW, mode="forward")
 
 
+@pytest.mark.slow
 def test_forward_equals_reverse(scene, forward):
     angle_r, grads_r = sens.sensitivity(scene, T_END, method="window", window=WINDOW, mode="reverse")
     angle_f, grads_f = forward
@@ -32,6 +33,7 @@ def test_forward_equals_reverse(scene, forward):
         assert grads_r[name] == pytest.approx(grads_f[name], rel=1e-8, abs=1e-10)
 
 
+@pytest.mark.slow
 def test_autodiff_matches_central_differences(scene, forward):
     angle_f, grads_f = forward
     angle_d, grads_d = sens.finite_difference(scene, T_END, method="window", window=WINDOW, step=1e-6)
@@ -41,6 +43,7 @@ def test_autodiff_matches_central_differences(scene, forward):
         assert grads_f[name] == pytest.approx(grads_d[name], rel=1e-4, abs=1e-6)
 
 
+@pytest.mark.slow
 def test_equilibrium_stencil_equals_single_runs(scene):
     """The batched stencil (one vmapped window for σ¹ʷ ± δ) gives the central difference that
     two separate single-member windows give, to round-off."""
