@@ -28,6 +28,7 @@ def lattice_modes():
     return scene, linear_modes(scene, n_modes=4)
 
 
+@pytest.mark.slow
 def test_uniform_lattice_at_zero_background_pressure_is_neutral(lattice_modes):
     neutral = linear_modes(_uniform_lattice(chi=0.0), n_modes=1).max_growth_rate
     unstable = lattice_modes[1].max_growth_rate
@@ -35,6 +36,7 @@ def test_uniform_lattice_at_zero_background_pressure_is_neutral(lattice_modes):
     assert abs(neutral) < 0.01 * unstable
 
 
+@pytest.mark.slow
 def test_the_hexagonal_lattice_is_stable_with_the_wendland_c4_kernel(lattice_modes):
     """Under the default χ: the hexagonal lattice with C4 is neutral to the eigensolver's
     precision (3·10⁻⁶ here), with the quintic spline it grows (0.003 in this box), and the square
@@ -61,6 +63,7 @@ def test_translation_and_viscous_damping(lattice_modes):
     assert np.linalg.eigvalsh(modes.damping).max() < 1e-9 * np.abs(modes.damping).max()
 
 
+@pytest.mark.slow
 def test_the_fastest_mode_grows_at_its_rate_in_the_nonlinear_run(lattice_modes):
     scene, modes = lattice_modes
     rate = modes.rates[0]
