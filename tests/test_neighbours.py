@@ -2,6 +2,8 @@
 import subprocess
 import sys
 
+import pytest
+
 CHECK = """
 import sys
 import sphjax
@@ -31,6 +33,7 @@ def test_import_loads_only_the_partition_module_of_jax_md():
     subprocess.run([sys.executable, "-c", CHECK], check=True)
 
 
+@pytest.mark.slow
 def test_a_jax_md_imported_first_is_used_as_it_is():
     subprocess.run([sys.executable, "-c", AFTER_JAX_MD], check=True)
 
