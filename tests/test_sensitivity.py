@@ -1,4 +1,4 @@
-"""sphjax.sensitivity: autodiff through the window vs finite differences, forward == reverse,
+"""sphjax.derivatives.slopes (sensitivity): autodiff through the window vs finite differences, forward == reverse,
 the batched equilibrium stencil vs single runs, and the calibration loop."""
 import math
 
