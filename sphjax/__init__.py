@@ -9,15 +9,12 @@
 Importing sphjax changes no JAX setting: float64 scenes need 64-bit mode, which the user
 switches on (above, or JAX_ENABLE_X64=1); building one without it raises a ValueError.
 """
-from . import failures, io, observables, scenes, theory
-from .batch import sweep
+from . import failures, geometry, io, observables, scenes, theory
+from .derivatives import calibrate, linear_modes, sensitivity, sweep
+from .engine import Result, SimulationError, resume, simulate
 from .model import Domain, Model, Params, Particles, Scene, State
-from .calibration import calibrate
-from .linear_stability import linear_modes
-from .sensitivity import sensitivity
-from .simulate import Result, SimulationError, resume, simulate
 
 __version__ = "0.1.0"
 __all__ = ["Domain", "Model", "Params", "Particles", "Scene", "State", "Result", "SimulationError",
            "simulate", "resume", "sweep", "sensitivity", "calibrate", "linear_modes", "scenes", "observables",
-           "theory", "failures", "io", "__version__"]
+           "theory", "failures", "geometry", "io", "__version__"]
