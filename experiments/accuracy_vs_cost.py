@@ -22,6 +22,10 @@ partial run is usable, and --plot redraws the chart from the JSON.
 """
 from __future__ import annotations
 
+import jax
+
+jax.config.update("jax_enable_x64", True)  # the scenes are float64 (sphjax leaves the choice to the program)
+
 import argparse
 import json
 import os

@@ -11,6 +11,10 @@ the minimum pressure, steps and wall time. Writes experiments/results/background
 """
 from __future__ import annotations
 
+import jax
+
+jax.config.update("jax_enable_x64", True)  # the scenes are float64 (sphjax leaves the choice to the program)
+
 import json
 import math
 import pathlib

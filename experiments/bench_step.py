@@ -1,7 +1,7 @@
 """Cost of the full multi-phase step against the number of particles.
 
 For each size and precision a fresh subprocess builds the scene, compiles the jitted chunk of K
-steps that `sphjax.simulate` runs (`simulate.compiled_chunk`: velocity Verlet, neighbour update,
+steps that `sphjax.simulate` runs (`sphjax.engine.compiled_chunk`: velocity Verlet, neighbour update,
 density, wall extrapolation, the contact-line condition (the scenes' default, the smooth image
 colour), CSS surface stress, forces, and the
 per-step failure checks), runs it once to warm up, then times `--repeats` further chunks and
@@ -21,6 +21,10 @@ bench_terms.py measures the rebuild cost and how often a real run rebuilds.
     python experiments/bench_step.py --threads 1                    # pinned to one core
 """
 from __future__ import annotations
+
+import jax
+
+jax.config.update("jax_enable_x64", True)  # the scenes are float64 (sphjax leaves the choice to the program)
 
 import argparse
 import json

@@ -4,7 +4,7 @@
 
 Three ways to run the same 8 simulations (sessile drop, σ¹ʷ = 0 ... 0.8):
   sequential  `sphjax.simulate` for each member in turn;
-  sweep       `sphjax.batch.sweep` (rebuild decided for the batch outside the vmapped body);
+  sweep       `sphjax.sweep` (rebuild decided for the batch outside the vmapped body);
   naive vmap  the plain step vmapped (jax-md's skin test inside vmap: lax.cond -> select, the
               rebuild is computed every step), for comparison.
 Compilation is excluded (each variant runs once before it is timed); the timed repeats of
@@ -13,6 +13,10 @@ Every sweep member is checked against its sequential run. Writes
 experiments/results/sweep_bench.json (with the machine description and its load average).
 """
 from __future__ import annotations
+
+import jax
+
+jax.config.update("jax_enable_x64", True)  # the scenes are float64 (sphjax leaves the choice to the program)
 
 import argparse
 import json

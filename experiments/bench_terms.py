@@ -21,6 +21,10 @@
 """
 from __future__ import annotations
 
+import jax
+
+jax.config.update("jax_enable_x64", True)  # the scenes are float64 (sphjax leaves the choice to the program)
+
 import argparse
 import dataclasses
 import importlib
@@ -81,7 +85,7 @@ def main():
     out = sim.compiled_chunk(m, args.steps)(state, nbrs, P, prm, bounds)
     state, nbrs = out["state"], out["nbrs"]
     x, v, p_prev = state.position, state.velocity, state.pressure
-    search = sim.search_for(m)  # the cached search whose list functions simulate uses
+    search = sim.search(m)  # the cached search whose list functions simulate uses
 
     # ---- 1. the terms, each jitted with its inputs precomputed
     pairs = jax.jit(lambda x, nb: neighbours.pair_geometry(x, nb, m))(x, nbrs)

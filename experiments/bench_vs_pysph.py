@@ -25,6 +25,10 @@ labelled as a reference and not a measurement.
 """
 from __future__ import annotations
 
+import jax
+
+jax.config.update("jax_enable_x64", True)  # the scenes are float64 (sphjax leaves the choice to the program)
+
 import argparse
 import json
 import os

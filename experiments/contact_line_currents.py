@@ -21,6 +21,10 @@ Writes results/contact_line_currents.json and results/contact_line_currents.png.
 """
 from __future__ import annotations
 
+import jax
+
+jax.config.update("jax_enable_x64", True)  # the scenes are float64 (sphjax leaves the choice to the program)
+
 import argparse
 import pathlib
 import time

@@ -17,6 +17,10 @@ Writes results/contact_line_pinning.json.
 """
 from __future__ import annotations
 
+import jax
+
+jax.config.update("jax_enable_x64", True)  # the scenes are float64 (sphjax leaves the choice to the program)
+
 import argparse
 import json
 import math

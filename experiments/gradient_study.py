@@ -23,6 +23,10 @@ Parts (each writes experiments/results/gradient_<part>.json, plots gradient_<par
 """
 from __future__ import annotations
 
+import jax
+
+jax.config.update("jax_enable_x64", True)  # the scenes are float64 (sphjax leaves the choice to the program)
+
 import argparse
 import json
 import math
@@ -187,8 +191,8 @@ def part_equilibrium(args):
     nb = rollout.allocate(sc.model, st_eq.position, extra_capacity=8)
     bcast = lambda t: jax.tree.map(lambda a: jnp.broadcast_to(a, (B,) + jnp.shape(a)), t)  # noqa: E731
     started = time.time()
-    final, nbo, samples = fn(bcast(st_eq), bcast(nb), sc.particles, pb)
-    samples = np.asarray(samples).T  # [B, n_chunks]
+    final, nbo, aux = fn(bcast(st_eq), bcast(nb), sc.particles, pb)
+    samples = np.asarray(aux["observed"]).T  # [B, n_chunks]
     data = {"machine": machine(), "scene": {"inv_dx": args.inv_dx, "sigma_1w": args.s1w, "sigma_2w": args.s2w,
                                              "contact_line": args.contact_line, "n": sc.particles.n, "dt": dt},
             "young_deg_per_sigma": young_rate(1.0, args.s1w, args.s2w), "t_eq": args.t_eq,

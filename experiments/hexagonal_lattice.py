@@ -20,6 +20,10 @@ cases of earlier invocations (``--cases`` merges), and ``--plot`` draws results/
 """
 from __future__ import annotations
 
+import jax
+
+jax.config.update("jax_enable_x64", True)  # the scenes are float64 (sphjax leaves the choice to the program)
+
 import argparse
 import json
 import pathlib

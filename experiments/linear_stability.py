@@ -1,4 +1,4 @@
-"""Linear stability of the square lattice and of the relaxed drops (`sphjax.linear_stability`).
+"""Linear stability of the square lattice and of the relaxed drops (`sphjax.linear_modes`).
 
 Long runs of the 90° drop at rest (mirror_point.py) show modes that the start's symmetry
 forbids growing exponentially from round-off. This script computes the growth rates directly:
@@ -24,6 +24,10 @@ Results: results/linear_stability.json, with the wall time of each lattice and, 
 of the run to t = 10 and of the modes (the Jacobian and the eigenproblem).
 """
 from __future__ import annotations
+
+import jax
+
+jax.config.update("jax_enable_x64", True)  # the scenes are float64 (sphjax leaves the choice to the program)
 
 import argparse
 import json

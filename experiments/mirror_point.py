@@ -34,6 +34,10 @@ script measured by patching one or two of the three averages at a time
 """
 from __future__ import annotations
 
+import jax
+
+jax.config.update("jax_enable_x64", True)  # the scenes are float64 (sphjax leaves the choice to the program)
+
 import argparse
 import json
 import pathlib

@@ -49,6 +49,10 @@ experiments/results/stability_map.json and stability_map.png.
 """
 from __future__ import annotations
 
+import jax
+
+jax.config.update("jax_enable_x64", True)  # the scenes are float64 (sphjax leaves the choice to the program)
+
 import argparse
 import functools
 import json

@@ -19,6 +19,10 @@ for comparison with them, the switches it amounts to (`FORMER_SWITCHES`).
 """
 from __future__ import annotations
 
+import jax
+
+jax.config.update("jax_enable_x64", True)  # the scenes are float64 (sphjax leaves the choice to the program)
+
 import argparse
 import json
 import pathlib

@@ -6,7 +6,7 @@ neighbour list is `sphjax.neighbours.NeighbourSearch`, the forces are
 `sphjax.integrate.initial_state` / `sphjax.physics.forces.acceleration`, and runs are
 `lax.scan` loops of `sphjax.integrate.verlet_step` (the step `sphjax.simulate` scans; the host
 loop around it is not what is tested here). Force evaluations are jitted: evaluated eagerly,
-`sphjax.simulate.prepare` costs ~10 s of op-by-op compilation per scene size on two cores.
+`sphjax.engine.prepare` costs ~10 s of op-by-op compilation per scene size on two cores.
 
 Geometry: a periodic 10 × 40 lattice (Δx = h = 0.05, box 0.5 × 2.0) with planar interfaces at
 y = 0.5 and y = 1.5 (phase 1 in between, phase 2 outside). The box is narrower than three
@@ -69,7 +69,7 @@ def search_for(model):
 
 
 def prepare(scene):
-    """What `sphjax.simulate.prepare` does, with the force evaluation jitted: ``(state, nbrs)``."""
+    """What `sphjax.engine.prepare` does, with the force evaluation jitted: ``(state, nbrs)``."""
     nbrs = search_for(scene.model).allocate(scene.state.position)
     state = _initial_state(scene.state, nbrs, scene.particles, scene.params, model=scene.model)
     return state, nbrs

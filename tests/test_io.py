@@ -12,7 +12,7 @@ from sphjax import io, plotting, scenes
 from sphjax.io.files import dataclass_from_dict, to_json
 from sphjax.model import Model
 from sphjax.scenes import periodic_drop, sessile_drop, square_drop
-from sphjax.simulate import resume
+from sphjax.engine import resume
 
 T_END = 0.02
 

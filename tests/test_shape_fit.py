@@ -8,7 +8,7 @@ import pytest
 from rotated_scene import rotated
 from sphjax import cli, drop_shape, shape_fit, theory
 from sphjax.scenes.wetting import spreading_drop
-from sphjax.simulate import Result
+from sphjax.engine import Result
 
 
 @functools.lru_cache(maxsize=None)

@@ -2,7 +2,6 @@
 around the wall particle (Shepard: "original", "image")."""
 from __future__ import annotations
 
-import importlib
 
 import jax.numpy as jnp
 import numpy as np
@@ -14,7 +13,7 @@ from sphjax.neighbours import NeighbourSearch, pair_geometry
 from sphjax.physics import walls
 from sphjax.scenes.base import assemble, lattice, sigma_matrix, wall_mirror_from_distance
 from sphjax.scenes.wetting import sessile_drop
-from sphjax.simulate import prepare
+from sphjax.engine import prepare
 
 
 def _at_rest(scene):
@@ -158,7 +157,7 @@ def test_mirror_average_needs_the_wall_mirror():
 def test_the_mirror_average_is_differentiable():
     """d(contact angle)/d(wall tensions) through a short window with the mirror-point weights
     (smooth in the positions): forward-mode autodiff equals central differences."""
-    sens = importlib.import_module("sphjax.sensitivity")  # the module, not the function of that name
+    from sphjax.derivatives import slopes as sens
     scene = sessile_drop(dx=1 / 15, sigma_1w=0.5, sigma_2w=0.5)
     angle, grads = sens.sensitivity(scene, 0.1, method="window", window=0.1, mode="forward")
     angle_d, grads_d = sens.finite_difference(scene, 0.1, method="window", window=0.1, step=1e-6)
@@ -173,7 +172,7 @@ def test_the_force_has_a_finite_derivative_with_a_fluid_particle_on_a_mirror_poi
     """On the initial lattice every fluid particle of the first rows sits exactly on the mirror
     point of a wall particle (r_m = 0): the derivative of the accelerations with respect to the
     positions must be finite there (W'(0) = 0), as it is one step later."""
-    from sphjax.linear_stability import linearised_dynamics
+    from sphjax.derivatives import linearised_dynamics
     scene = sessile_drop(dx=1 / 20, box_width=0.8, box_height=0.4, width=0.2, height=0.1)
     x = np.asarray(scene.state.position)
     mirror_points = x[np.asarray(scene.particles.wall_ids)] + np.asarray(scene.particles.wall_mirror)

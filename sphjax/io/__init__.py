@@ -30,7 +30,7 @@ File layout::
                   list (idx, reference position, capacities) with the loop counters; attr
                   current names the valid slot. Written by `simulate(out=...)` after every
                   chunk, alternating slots so that a run killed while writing one keeps the
-                  other; `sphjax.simulate.resume` continues from it bit for bit.
+                  other; `sphjax.engine.resume` continues from it bit for bit.
 
 Crash safety: the file is open only while something is written, and is flushed and closed
 after every chunk, so another process can read it between chunks and a killed run leaves a
