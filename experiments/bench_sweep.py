@@ -25,7 +25,6 @@ import pathlib
 import platform
 import time
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 

@@ -35,7 +35,6 @@ import platform
 import resource
 import time
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 

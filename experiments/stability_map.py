@@ -65,7 +65,6 @@ import time
 import types
 
 import h5py
-import jax
 import numpy as np
 
 import sphjax
