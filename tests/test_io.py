@@ -1,5 +1,6 @@
 """HDF5 / XDMF output and reading back (sphjax.io), and the plotting helpers (sphjax.plotting)."""
 import dataclasses
+import inspect
 import json
 import xml.etree.ElementTree as ET
 
@@ -42,7 +43,8 @@ def test_round_trip(result, h5file):
     assert final["time"] == pytest.approx(float(result.state.time))
     meta = data["scene"]
     assert meta["name"] == "periodic_drop"
-    assert meta["kwargs"] == {"dx": 1 / 20}
+    assert meta["kwargs"]["dx"] == 1 / 20  # every keyword of the builder, the defaults included
+    assert set(meta["kwargs"]) == set(inspect.signature(sphjax.scenes.periodic_drop).parameters)
     assert meta["sphjax_version"] == sphjax.__version__
     assert meta["model"]["domain"]["periodic"] == [True, True]
     assert meta["stats"]["steps"] == result.stats["steps"]

@@ -29,7 +29,7 @@ FIELDS = ("position", "velocity", "acceleration", "density", "pressure", "time")
 
 
 def _t_end():
-    return STEPS * square_drop(dx=DX).info["dt_stable"]
+    return STEPS * square_drop(dx=DX).scales.dt_stable
 
 
 def _assert_same_state(a, b):
@@ -192,7 +192,7 @@ def test_resume_refuses_files_it_cannot_continue(reference, tmp_path):
 
 
 def test_same_scene_gives_bit_identical_runs(tmp_path):
-    runs = [sphjax.simulate(periodic_drop(dx=DX), 50 * periodic_drop(dx=DX).info["dt_stable"], n_records=5,
+    runs = [sphjax.simulate(periodic_drop(dx=DX), 50 * periodic_drop(dx=DX).scales.dt_stable, n_records=5,
                             out=tmp_path / f"run{k}.h5") for k in range(2)]
     _assert_same_state(runs[0].state, runs[1].state)
     _assert_same_history(runs[0].history, runs[1].history)
@@ -202,4 +202,4 @@ def test_same_scene_gives_bit_identical_runs(tmp_path):
     assert meta["platform"]["x64"] is True
     assert meta["run"]["steps_per_chunk"] == 10 and meta["run"]["seed"] is None
     np.testing.assert_array_equal(meta["params"]["sigma"], np.asarray(runs[0].scene.params.sigma))
-    assert meta["kwargs"] == {"dx": DX} and meta["status"] == "finished"
+    assert meta["kwargs"]["dx"] == DX and meta["status"] == "finished"

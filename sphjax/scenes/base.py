@@ -173,7 +173,8 @@ def assemble(*, name: str, kwargs: dict | None = None, position, phase, is_wall,
     documented rules (`sphjax.scales`, `sphjax.integrate.time_step_limits`) unless given.
     ``kwargs`` are the builder's keyword values, kept in ``info["kwargs"]`` for people and files.
     ``contact_line`` and ``no_slip`` are wall options: a scene without wall particles ignores
-    them (its `Model` carries None). ``walls``: the `geometry.Walls` of the solid;
+    them (its `Model` carries None). ``walls``: the `geometry.Walls` of the solid; the wall
+    particles' mirror vectors ``wall_mirror`` (2 φ n, `Particles`) are taken from it unless given;
     ``observables``: names in `observables.SHAPE_OBSERVABLES` that a run records.
 
     Validates what every scene is made of (ValueError / TypeError naming the parameter):
@@ -257,6 +258,9 @@ def assemble(*, name: str, kwargs: dict | None = None, position, phase, is_wall,
                   pressure=jnp.full((n,), chi, ftype), time=jnp.zeros((), ftype))
     if wall_mirror is not None:
         wall_mirror = np.asarray(_as_floats("wall_mirror", wall_mirror))
+    elif walls is not None and has_walls:  # 2 φ(x_w) n(x_w): the mirror points of the geometry
+        x_w = jnp.asarray(position[is_wall])
+        wall_mirror = np.asarray(2.0 * walls.signed_distance(x_w)[:, None] * walls.normal(x_w))
     validation.check_wall_mirror(wall_mirror, int(is_wall.sum()), dim, model.contact_line)
     particles = Particles.of(phase=phase, mass=jnp.asarray(mass, ftype), is_wall=is_wall, wall_mirror=wall_mirror)
     params = Params(sigma=jnp.asarray(sigma, ftype), rho0=jnp.asarray(rho0, ftype), eta=jnp.asarray(eta, ftype),
