@@ -12,6 +12,7 @@ def _late_mean(values):
     return float(values[len(values) // 2:].mean())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rho_drop, rho_ambient", [(1.0, 1.0), (10.0, 1.0)])
 def test_laplace_jump_periodic_drop(rho_drop, rho_ambient):
     """Δp = σ/R within 3 % (R = 0.25, Δx = 1/40, h = 1.3Δx), for density ratios 1 and 10.
@@ -27,6 +28,7 @@ def test_laplace_jump_periodic_drop(rho_drop, rho_ambient):
     assert np.all(result.history["min_pressure"] > 0)
 
 
+@pytest.mark.slow
 def test_square_drop_relaxes_to_circle():
     """A square patch becomes a circle of the same area and its kinetic energy decays."""
     scene = sphjax.scenes.square_drop(side=0.5, dx=1 / 40, h_factor=1.3)
