@@ -38,11 +38,13 @@ def test_heavy_drop_on_a_wall_takes_the_exact_sessile_shape(spread):
     """Height e and contact base 2a of the settled drop (means over t ∈ [2, 3]) against the exact
     2-D sessile drop at Eo = 2, θ = 120°: e = 0.931 R0, 2a = 1.917 R0.
 
-    Measured at this resolution: −1.4 % in height, +1.3 % in base. The tolerances, 4 % on the
-    height and 5 % on the base, are about three times that error and well inside what a wrong
-    factor changes: gravity × 2 (the exact drop at Eo = 4: e −16 %, 2a +20 %), gravity × ½
-    (Eo = 1: +11 %, −12 %), the wall tensions × ½ (θ = 104.5°: −7 %, +15 %) or their sign flipped
-    (θ = 60°: −35 %, +78 %); the wall tensions × 2 leave no equilibrium (cos θ = −1)."""
+    Measured at this resolution: −1.4 % in height, +1.3 % in base (the same with the walls'
+    fields from their mirror points). The tolerances, 4 % on the height and 5 % on the base, are
+    about three times that error and inside what a wrong factor changes in the exact drop:
+    gravity × 2 (Eo = 4: e −16 %, 2a +20 %), gravity × ½ (Eo = 1: +11 %, −12 %), the wall
+    tensions × ½ (θ = 104.5°: −7 %, +15 %) or sign-flipped (θ = 60°: −35 %, +78 %); × 2 leaves
+    no equilibrium (cos θ = −1). With those bugs planted the run reads e −10.6 % (gravity × 2,
+    still sinking at t = 3), −18 % (wall stress sign-flipped) and +10.5 % (wall stress × 2)."""
     scene, result, measured = spread
     exact = theory.sessile_drop_2d(SCENE["eotvos"], theory.young_angle(1.0, SCENE["sigma_1w"], SCENE["sigma_2w"]),
                                    SCENE["radius"])
