@@ -15,11 +15,14 @@ def _late_mean(values):
 @pytest.mark.slow
 @pytest.mark.parametrize("rho_drop, rho_ambient", [(1.0, 1.0), (10.0, 1.0)])
 def test_laplace_jump_periodic_drop(rho_drop, rho_ambient):
-    """Δp = σ/R within 3 % (R = 0.25, Δx = 1/40, h = 1.3Δx), for density ratios 1 and 10.
+    """Δp = σ/R within 3 % (R = 0.25 in a periodic 0.75 box, Δx = 1/40, h = 1.3Δx), for density
+    ratios 1 and 10: measured +1.4 % and +0.25 % (the 1 × 1 box gives +1.5 % at ratio 1 with
+    1.8× the particles: the jump is local, the images' interfaces are 0.25 apart, beyond two
+    kernel supports).
 
     This pins the CSS normalisation α = σ/|∇C|: a missing factor 2 or 1/d shows at once.
     """
-    scene = sphjax.scenes.periodic_drop(radius=0.25, dx=1 / 40, h_factor=1.3,
+    scene = sphjax.scenes.periodic_drop(radius=0.25, box=0.75, dx=1 / 40, h_factor=1.3,
                                         rho_drop=rho_drop, rho_ambient=rho_ambient)
     result = sphjax.simulate(scene, t_end=1.0, n_records=20, observables={"dp": observables.laplace_jump})
     expected = theory.laplace_jump(1.0, scene.info["radius_discrete"])
