@@ -51,7 +51,8 @@ def test_equal_wall_tensions_give_ninety_degrees(scene, equilibrated):
 @pytest.mark.slow
 def test_angle_derivatives_have_youngs_sign_and_size(scene, equilibrated):
     """Autodiff through a 3-unit window from the equilibrated 90° drop (`sensitivity`,
-    method="window", forward mode) against Young's law, not against the code's own finite
+    method="window", forward mode, the angle averaged over the window's last quarter, no
+    damping) against Young's law, not against the code's own finite
     differences: dθ/dσ¹ʷ = +57.3 and dθ/dσ²ʷ = −57.3 °/σ, each within 25 %.
 
     Measured here: +51.0 and −51.9 °/σ (−11 %, −9 %). The window derivative is the tangent of
@@ -66,7 +67,7 @@ def test_angle_derivatives_have_youngs_sign_and_size(scene, equilibrated):
     assert young["sigma_1w"] == pytest.approx(180 / math.pi) and young["sigma_2w"] == pytest.approx(-180 / math.pi)
     state = equilibrated.state
     angle, grads = sphjax.sensitivity(scene, float(state.time) + WINDOW, wrt=("sigma_1w", "sigma_2w"),
-                                      method="window", window=WINDOW, state=state)
+                                      method="window", window=WINDOW, average=0.25, damping=0.0, state=state)
     assert angle == pytest.approx(90.0, abs=2.0)
     for name in ("sigma_1w", "sigma_2w"):
         assert grads[name] == pytest.approx(young[name], rel=0.25), grads
