@@ -61,8 +61,8 @@ def test_angle_derivatives_have_youngs_sign_and_size(scene, equilibrated):
     ~3 units to move to its new angle; beyond that the square lattice's slowly growing modes
     grow the tangent too). The 25 % band (43–72 °/σ) fails a flipped sign of the fluid–wall
     stress (measured −35 / +37 °/σ), the fluid–wall stress × 2 (+81 / −91 °/σ: Young's slope
-    doubles, the 3-unit window sees most of it; the drop is not at rest either) or × ½ (Young:
-    ±29 °/σ), and swapped wall tensions (both signs flipped)."""
+    doubles, the 3-unit window sees most of it; the drop is not at rest either) or × ½
+    (+23.6 / −23.5 °/σ), and swapped wall tensions (both signs flipped)."""
     young = theory.young_angle_derivatives(1.0, SCENE["sigma_1w"], SCENE["sigma_2w"])
     assert young["sigma_1w"] == pytest.approx(180 / math.pi) and young["sigma_2w"] == pytest.approx(-180 / math.pi)
     state = equilibrated.state
