@@ -12,13 +12,17 @@ def _late_mean(values):
     return float(values[len(values) // 2:].mean())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rho_drop, rho_ambient", [(1.0, 1.0), (10.0, 1.0)])
 def test_laplace_jump_periodic_drop(rho_drop, rho_ambient):
-    """Δp = σ/R within 3 % (R = 0.25, Δx = 1/40, h = 1.3Δx), for density ratios 1 and 10.
+    """Δp = σ/R within 3 % (R = 0.25 in a periodic 0.75 box, Δx = 1/40, h = 1.3Δx), for density
+    ratios 1 and 10: measured +1.4 % and +0.25 % (the 1 × 1 box gives +1.5 % at ratio 1 with
+    1.8× the particles: the jump is local, the images' interfaces are 0.25 apart, beyond two
+    kernel supports).
 
     This pins the CSS normalisation α = σ/|∇C|: a missing factor 2 or 1/d shows at once.
     """
-    scene = sphjax.scenes.periodic_drop(radius=0.25, dx=1 / 40, h_factor=1.3,
+    scene = sphjax.scenes.periodic_drop(radius=0.25, box=0.75, dx=1 / 40, h_factor=1.3,
                                         rho_drop=rho_drop, rho_ambient=rho_ambient)
     result = sphjax.simulate(scene, t_end=1.0, n_records=20, observables={"dp": observables.laplace_jump})
     expected = theory.laplace_jump(1.0, scene.info["radius_discrete"])
@@ -27,6 +31,7 @@ def test_laplace_jump_periodic_drop(rho_drop, rho_ambient):
     assert np.all(result.history["min_pressure"] > 0)
 
 
+@pytest.mark.slow
 def test_square_drop_relaxes_to_circle():
     """A square patch becomes a circle of the same area and its kinetic energy decays."""
     scene = sphjax.scenes.square_drop(side=0.5, dx=1 / 40, h_factor=1.3)
