@@ -29,6 +29,7 @@ def test_scenes_lists_periodic_drop(capsys):
     assert "contact_line='smooth_image'" in out
 
 
+@pytest.mark.slow
 def test_run_writes_files_and_summary(run_output):
     status, out, path = run_output
     assert status == 0
@@ -40,6 +41,7 @@ def test_run_writes_files_and_summary(run_output):
         assert len(f["snapshots"]) == 1
 
 
+@pytest.mark.slow
 def test_plot_writes_png(run_output, tmp_path, capsys):
     _, _, path = run_output
     png = tmp_path / "p.png"

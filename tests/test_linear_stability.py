@@ -51,6 +51,7 @@ def test_the_hexagonal_lattice_is_stable_with_the_wendland_c4_kernel(lattice_mod
     assert rate["square", "wendland_c4"] > square_quintic
 
 
+@pytest.mark.slow
 def test_translation_and_viscous_damping(lattice_modes):
     """K and D annihilate a uniform translation (the forces depend on relative positions and
     velocities only); D is symmetric and negative semi-definite (viscosity only dissipates)."""

@@ -76,6 +76,7 @@ def test_wall_scenes_name_their_lid(builder, kw, top):
     assert not np.asarray(flags).any()  # the start is inside both walls
 
 
+@pytest.mark.slow
 def test_particle_pushed_through_the_sessile_lid():
     scene = _sessile()
     dt = float(scene.params.dt)
