@@ -143,6 +143,7 @@ def part_sens(args):
         if method == "equilibrium":
             m["members"], m["member_angles"], m["delta"] = info["members"], info["angles"], info["delta"]
             m["member_noise"] = [noise(s, args.average) for s in info["samples"]]
+            m["member_samples"] = info["samples"]  # per-chunk angles of each member: how the response settles
             m["fit_residual_deg"] = fit_residuals(info["members"], info["angles"])
         entry[method] = m
         print(method, angle, grads, m["error"], cost, flush=True)
