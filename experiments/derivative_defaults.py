@@ -17,6 +17,8 @@ results/derivative_defaults.png from that file):
              against Young's law dθ/dσ¹ʷ = −dθ/dσ²ʷ = (180/π)/(σ¹² sin θ_Y) °/σ.
              Wall times are split into compilation (summed from jax.monitoring's compile events)
              and run; the ratio to the value run uses the run times.
+  tangent    one long window's forward tangent sampled every chunk: dθ/dσ against the time τ
+             since the window started, and what ``method="window"`` gives for each window length.
   calibrate  ``calibrate`` on the calibration notebook's case (Δx = 1/15, 2 × 1 channel, from
              σ¹ʷ = σ²ʷ = 1, equilibrated for ``--t-eq``; both fits start from that state) with its
              default slope (the stencil, then secants) against ``method="window",
@@ -25,6 +27,7 @@ results/derivative_defaults.png from that file):
     python experiments/derivative_defaults.py sens --inv-dx 20 --s1w 0 --s2w 0
     python experiments/derivative_defaults.py sens --inv-dx 20 --s1w 1 --s2w 1
     python experiments/derivative_defaults.py sens --inv-dx 30 --s1w 0 --s2w 0
+    python experiments/derivative_defaults.py tangent --inv-dx 20 --s1w 0 --s2w 0 --window 12
     python experiments/derivative_defaults.py calibrate --t-eq 4 --targets 120 60
     python experiments/derivative_defaults.py plot
 """
@@ -42,7 +45,7 @@ import jax.numpy as jnp
 import numpy as np
 
 import sphjax
-from sphjax import measured_window
+from sphjax import measured_window, rollout
 from sphjax.drop_shape import contact_angle
 
 RESULTS = pathlib.Path(__file__).parent / "results"
@@ -162,6 +165,52 @@ def fit_residuals(members, angles):
     return out
 
 
+# ----------------------------------------------------------------------------- tangent
+
+
+def part_tangent(args):
+    """The window's forward tangent at every chunk of one long window (``--window``), from the
+    same equilibrated state as ``sens``: dθ/dσ(τ) after the tangent starts at zero, and the
+    derivative ``method="window"`` would return for each shorter window length w (the mean of
+    the tangent samples over the last ``--average`` of [0, w])."""
+    sc = sphjax.scenes.sessile_drop(dx=1.0 / args.inv_dx, sigma_1w=args.s1w, sigma_2w=args.s2w)
+    young = young_slope(float(sc.params.sigma_12), args.s1w, args.s2w)
+    eq, eq_cost = timed(sphjax.simulate, sc, args.t_eq, n_records=10, progress=False)
+    state0 = eq.state
+    plan = measured_window.make_plan(sc, float(state0.time), float(state0.time) + args.window, args.window,
+                                     args.average, 0.0, args.chunk, "window")
+    obs = measured_window.observable_for(contact_angle, sc)
+    roll = rollout.make_rollout(sc.model, plan.n_window, plan.chunk, observe=obs, checkpoint=True)
+    nbrs = rollout.allocate(sc.model, state0.position, 8)
+
+    def samples(values):
+        p = sc.params.replace(sigma_1w=values[0], sigma_2w=values[1])
+        _, _, aux = roll(jax.lax.stop_gradient(state0), nbrs, sc.particles, p)
+        return aux["observed"], (aux["observed"], aux["overflow"])
+
+    values = jnp.asarray([args.s1w, args.s2w], dtype=sc.params.sigma.dtype)
+    (jac, (angle, overflow)), cost = timed(jax.jit(jax.jacfwd(samples, has_aux=True)), values)
+    if bool(overflow):
+        raise RuntimeError("tangent: the neighbour list overflowed; rerun with a larger capacity")
+    jac, angle = np.asarray(jac), np.asarray(angle)
+    tau = (np.arange(len(angle)) + 1) * plan.chunk * float(sc.params.dt)
+    by_window = {}
+    for w in args.lengths:
+        sel = tau <= w + 1e-9
+        n = int(sel.sum())
+        first = min(n - 1, int(math.floor(n * (1.0 - args.average))))
+        by_window[f"{w:g}"] = {name: float(jac[first:n, i].mean()) for i, name in enumerate(NAMES)}
+        by_window[f"{w:g}"]["angle"] = float(angle[first:n].mean())
+    store("tangent", f"dx{args.inv_dx}_s{args.s1w:g}_{args.s2w:g}{args.tag}", {
+        "inv_dx": args.inv_dx, "sigma_1w": args.s1w, "sigma_2w": args.s2w, "t_eq": args.t_eq, "window": args.window,
+        "chunk": plan.chunk, "average": args.average, "young": young, "equilibrate_cost": eq_cost, "cost": cost,
+        "tau": tau.tolist(), "angle": angle.tolist(), "d_sigma_1w": jac[:, 0].tolist(),
+        "d_sigma_2w": jac[:, 1].tolist(), "by_window": by_window})
+    for w, v in by_window.items():
+        print(f"window {w}: θ = {v['angle']:.3f}°, dθ/dσ¹ʷ = {v['sigma_1w']:.2f}, dθ/dσ²ʷ = {v['sigma_2w']:.2f} "
+              f"(Young ±{young['sigma_1w']:.2f})", flush=True)
+
+
 # ----------------------------------------------------------------------------- calibrate
 
 
@@ -237,7 +286,7 @@ def part_plot(args):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("part", choices=["sens", "calibrate", "plot"])
+    ap.add_argument("part", choices=["sens", "tangent", "calibrate", "plot"])
     ap.add_argument("--inv-dx", type=int, default=20)
     ap.add_argument("--s1w", type=float, default=0.0)
     ap.add_argument("--s2w", type=float, default=0.0)
@@ -248,9 +297,12 @@ def main():
     ap.add_argument("--targets", type=float, nargs="+", default=[120.0])
     ap.add_argument("--slopes", nargs="+", default=["secant", "window"], choices=["secant", "window"])
     ap.add_argument("--steps", type=int, default=15)
+    ap.add_argument("--chunk", type=int, default=None, help="tangent: steps per sample (default ≈ √steps)")
+    ap.add_argument("--lengths", type=float, nargs="+", default=[2, 3, 4, 6, 8, 10, 12],
+                    help="tangent: the window lengths to evaluate")
     ap.add_argument("--tag", default="")
     args = ap.parse_args()
-    {"sens": part_sens, "calibrate": part_calibrate, "plot": part_plot}[args.part](args)
+    {"sens": part_sens, "tangent": part_tangent, "calibrate": part_calibrate, "plot": part_plot}[args.part](args)
 
 
 if __name__ == "__main__":
