@@ -28,7 +28,7 @@ results/derivative_defaults.png from that file):
     python experiments/derivative_defaults.py sens --inv-dx 20 --s1w 1 --s2w 1
     python experiments/derivative_defaults.py sens --inv-dx 30 --s1w 0 --s2w 0
     python experiments/derivative_defaults.py tangent --inv-dx 20 --s1w 0 --s2w 0 --window 12
-    python experiments/derivative_defaults.py calibrate --t-eq 4 --targets 120 60
+    python experiments/derivative_defaults.py calibrate --t-eq 10 --targets 120 --steps 8
     python experiments/derivative_defaults.py plot
 """
 from __future__ import annotations
@@ -241,7 +241,8 @@ def part_plot(args):
     import matplotlib.pyplot as plt
     data = load()
     cases = data.get("sens", {})
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
+    fig, axes = plt.subplots(2, 2, figsize=(12, 9))
+    axes = axes.ravel()
     ax = axes[0]
     labels = []
     for k, (key, e) in enumerate(sorted(cases.items())):
@@ -278,6 +279,25 @@ def part_plot(args):
     ax.set_ylabel("angle (°), per-chunk samples")
     ax.legend(fontsize=8)
     ax.set_title("measured noise of the angle")
+    ax = axes[3]
+    for key, e in sorted(data.get("tangent", {}).items()):
+        ax.plot(e["tau"], e["d_sigma_1w"], lw=0.8, label=f"tangent dθ/dσ¹ʷ, 1/{e['inv_dx']}, σʷ = {e['sigma_1w']:g}")
+        ax.plot(e["tau"], -np.asarray(e["d_sigma_2w"]), lw=0.8, ls="--", label="tangent −dθ/dσ²ʷ")
+        w = [float(x) for x in e["by_window"]]
+        ax.plot(w, [v["sigma_1w"] for v in e["by_window"].values()], "o", label='method="window" of window w')
+        ax.axhline(e["young"]["sigma_1w"], color="k", lw=0.8, ls=":", label="Young")
+    for key, e in sorted(cases.items()):
+        if "member_samples" in e.get("equilibrium", {}):
+            ms, rows = np.asarray(e["equilibrium"]["member_samples"]), np.asarray(e["equilibrium"]["members"])
+            t = (np.arange(ms.shape[1]) + 1) * e["value"]["chunk"] * e["dt"]
+            lo = int(np.flatnonzero((rows[:, 0] - rows[0, 0] < -0.15) & (rows[:, 1] == rows[0, 1]))[0])
+            hi = int(np.flatnonzero((rows[:, 0] - rows[0, 0] > 0.15) & (rows[:, 1] == rows[0, 1]))[0])
+            ax.plot(t, (ms[hi] - ms[lo]) / (rows[hi, 0] - rows[lo, 0]), lw=0.8,
+                    label=f"secant σ¹ʷ ± 0.2 (stencil members), σʷ = {e['sigma_1w']:g}")
+    ax.set_xlabel("time τ since the window started")
+    ax.set_ylabel("dθ/dσ (°/σ)")
+    ax.legend(fontsize=7)
+    ax.set_title("the response grows through the window")
     fig.tight_layout()
     path = RESULTS / "derivative_defaults.png"
     fig.savefig(path, dpi=110)
