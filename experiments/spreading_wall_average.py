@@ -14,7 +14,7 @@ results/spreading_wall_average.png from that file):
              quarter of the records, against the exact e and 2a of the nominal R₀ (as in
              paper_figures.py; those of the drop's lattice area, 0.6 % larger, are stored beside).
 
-    python experiments/spreading_wall_average.py committed
+    python experiments/spreading_wall_average.py committed --eo 1 10 20
     python experiments/spreading_wall_average.py run --dx 10 --eo 1 --t-end 10
     python experiments/spreading_wall_average.py run --dx 10 --eo 10 --t-end 20
     python experiments/spreading_wall_average.py plot
