@@ -246,7 +246,7 @@ def part_plot(args):
     ax = axes[0]
     labels = []
     for k, (key, e) in enumerate(sorted(cases.items())):
-        labels.append(f"1/{e['inv_dx']}, σʷ = {e['sigma_1w']:g}/{e['sigma_2w']:g}")
+        labels.append(f"1/{e['inv_dx']}, σʷ = {e['sigma_1w']:g}/{e['sigma_2w']:g}, t_eq {e['t_eq']:g}")
         for j, (method, mk) in enumerate((("window", "o"), ("equilibrium", "s"))):
             if method in e:
                 err = [100 * e[method]["error"][n] for n in NAMES]
@@ -274,7 +274,7 @@ def part_plot(args):
         if "value" in e:
             s = np.asarray(e["value"]["samples"])
             t = (np.arange(len(s)) + 1) * e["value"]["chunk"] * e["dt"]
-            ax.plot(t, s, lw=0.8, label=f"1/{e['inv_dx']}, σʷ = {e['sigma_1w']:g}")
+            ax.plot(t, s, lw=0.8, label=f"1/{e['inv_dx']}, σʷ = {e['sigma_1w']:g}/{e['sigma_2w']:g}, t_eq {e['t_eq']:g}")
     ax.set_xlabel("time in the window")
     ax.set_ylabel("angle (°), per-chunk samples")
     ax.legend(fontsize=8)
@@ -285,15 +285,19 @@ def part_plot(args):
         ax.plot(e["tau"], -np.asarray(e["d_sigma_2w"]), lw=0.8, ls="--", label="tangent −dθ/dσ²ʷ")
         w = [float(x) for x in e["by_window"]]
         ax.plot(w, [v["sigma_1w"] for v in e["by_window"].values()], "o", label='method="window" of window w')
-        ax.axhline(e["young"]["sigma_1w"], color="k", lw=0.8, ls=":", label="Young")
+        ax.axhline(e["young"]["sigma_1w"], color="k", lw=0.8, ls=":", label=f"Young ({e['young']['angle']:.0f}°)")
     for key, e in sorted(cases.items()):
         if "member_samples" in e.get("equilibrium", {}):
             ms, rows = np.asarray(e["equilibrium"]["member_samples"]), np.asarray(e["equilibrium"]["members"])
             t = (np.arange(ms.shape[1]) + 1) * e["value"]["chunk"] * e["dt"]
             lo = int(np.flatnonzero((rows[:, 0] - rows[0, 0] < -0.15) & (rows[:, 1] == rows[0, 1]))[0])
             hi = int(np.flatnonzero((rows[:, 0] - rows[0, 0] > 0.15) & (rows[:, 1] == rows[0, 1]))[0])
-            ax.plot(t, (ms[hi] - ms[lo]) / (rows[hi, 0] - rows[lo, 0]), lw=0.8,
-                    label=f"secant σ¹ʷ ± 0.2 (stencil members), σʷ = {e['sigma_1w']:g}")
+            line, = ax.plot(t, (ms[hi] - ms[lo]) / (rows[hi, 0] - rows[lo, 0]), lw=0.8,
+                            label=f"secant σ¹ʷ ± 0.2 (stencil), σʷ = {e['sigma_1w']:g}/{e['sigma_2w']:g}, "
+                                  f"t_eq {e['t_eq']:g}")
+            if abs(e["young"]["angle"] - 90.0) > 1.0:
+                ax.axhline(e["young"]["sigma_1w"], color=line.get_color(), lw=0.8, ls=":",
+                           label=f"Young ({e['young']['angle']:.0f}°)")
     ax.set_xlabel("time τ since the window started")
     ax.set_ylabel("dθ/dσ (°/σ)")
     ax.legend(fontsize=7)
