@@ -44,9 +44,12 @@ import jax.monitoring
 import jax.numpy as jnp
 import numpy as np
 
-import sphjax
-from sphjax import measured_window, rollout
-from sphjax.drop_shape import contact_angle
+jax.config.update("jax_enable_x64", True)  # the scenes are float64 (sphjax leaves the choice to the program)
+
+import sphjax  # noqa: E402
+from sphjax.derivatives import window as measured_window  # noqa: E402
+from sphjax.drop_shape import contact_angle  # noqa: E402
+from sphjax.engine import rollout  # noqa: E402
 
 RESULTS = pathlib.Path(__file__).parent / "results"
 OUT = RESULTS / "derivative_defaults.json"

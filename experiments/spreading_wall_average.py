@@ -8,29 +8,21 @@ results/spreading_wall_average.png from that file):
              made with `paper_figures.py fig7`), reduced to the Eo = 1 and 10 cases: e/e₀ over the
              last quarter of the run, its final value, the Young–Laplace outline-fit angle, against
              the exact 2-D drop (`theory.sessile_drop_2d`). Nothing is run.
-  run        the same drop with the current code, both averages side by side at one Δx: the
-             history of the height and the base width, and the outline-fit angle at the end of each
-             of the four quarters of the run; e/e₀ and the base 2a are the means over the last
-             quarter of the records, against the exact e and 2a of the nominal R₀ (as in
-             paper_figures.py; those of the drop's lattice area, 0.6 % larger, are stored beside).
+
+The Shepard averages with the mirrored wall stress left the library with this comparison (the
+recommended treatment `"smooth_image"` uses the mirror point for every builder), so the
+comparison can be read from the committed runs but no longer run.
 
     python experiments/spreading_wall_average.py committed --eo 1 10 20
-    python experiments/spreading_wall_average.py run --dx 10 --eo 1 --t-end 10
-    python experiments/spreading_wall_average.py run --dx 10 --eo 10 --t-end 20
     python experiments/spreading_wall_average.py plot
 """
 from __future__ import annotations
 
 import argparse
 import json
-import math
 import pathlib
-import time
 
 import numpy as np
-
-import sphjax
-from sphjax import shape_fit, theory
 
 RESULTS = pathlib.Path(__file__).parent / "results"
 OUT = RESULTS / "spreading_wall_average.json"
@@ -75,46 +67,6 @@ def part_committed(args):
                 "history": {"t": thin(h["t"]), "e_over_e0": thin(h["e_over_e0"])}})
 
 
-def part_run(args):
-    dx = 1.0 / args.dx
-    for eo in args.eo:
-        for average in args.averages:
-            scene = sphjax.scenes.spreading_drop(eotvos=eo, dx=dx, wall_average=average)
-            radius = float(scene.info["radius"])
-            exact = theory.sessile_drop_2d(eo, 90.0, radius)  # as paper_figures.py: the nominal R₀
-            r0 = math.sqrt(2.0 * float(scene.info["area"]) / math.pi)  # the radius of the lattice area
-            exact_lattice = theory.sessile_drop_2d(eo * (r0 / radius) ** 2, 90.0, r0)
-            e0 = theory.cap_height_small_eotvos(radius, 90.0)
-            started, state, rows, fits = time.perf_counter(), None, [], []
-            for q in range(1, 5):
-                r = sphjax.simulate(scene, args.t_end * q / 4, n_records=10, progress=False, initial_state=state)
-                state = r.state
-                rows.append({k: np.asarray(v) for k, v in r.history.items()})
-                fit = shape_fit.young_laplace_angle(state, scene)
-                fits.append({"t": float(state.time), "angle": fit["angle"], "rms_distance": fit["rms_distance"]})
-                print(f"Eo={eo} {average} t={float(state.time):.2f}: e = {float(rows[-1]['drop_height'][-1]):.4f}"
-                      f" (exact {exact['height']:.4f}), θ_fit = {fit['angle']:.2f}", flush=True)
-            wall = time.perf_counter() - started
-            t = np.concatenate([h["t"] for h in rows])
-            e = np.concatenate([h["drop_height"] for h in rows])
-            b = np.concatenate([h["base_width"] for h in rows])
-            late = t >= 0.75 * t[-1]
-            store(f"dx{args.dx}_eo{eo:g}_{average}", {
-                "dx": dx, "eotvos": eo, "wall_average": average, "t_end": float(t[-1]),
-                "contact_line": scene.model.contact_line, "variant": scene.model.wall_stress,
-                "n_particles": int(scene.particles.n), "radius_discrete": r0,
-                "e_over_e0": float(e[late].mean()) / e0, "e_over_e0_final": float(e[-1]) / e0,
-                "exact": exact["height"] / e0, "error": float(e[late].mean()) / exact["height"] - 1.0,
-                "error_final": float(e[-1]) / exact["height"] - 1.0,
-                "base": float(b[late].mean()), "base_exact": 2.0 * exact["half_width"],
-                "base_error": float(b[late].mean()) / (2.0 * exact["half_width"]) - 1.0,
-                "exact_lattice_area": {"e_over_e0": exact_lattice["height"] / e0,
-                                       "base": 2.0 * exact_lattice["half_width"]},
-                "angle_fit": float(np.mean([f["angle"] for f in fits[-2:]])), "angle_fit_final": fits[-1]["angle"],
-                "fits": fits, "wall_time_s": wall,
-                "history": {"t": t.tolist(), "e_over_e0": (e / e0).tolist(), "base": b.tolist()}})
-
-
 def part_plot(args):
     import matplotlib
     matplotlib.use("Agg")
@@ -141,13 +93,10 @@ def part_plot(args):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("part", choices=["committed", "run", "plot"])
-    ap.add_argument("--dx", type=int, default=10, help="1/dx")
+    ap.add_argument("part", choices=["committed", "plot"])
     ap.add_argument("--eo", type=float, nargs="+", default=[1.0, 10.0])
-    ap.add_argument("--t-end", type=float, default=10.0)
-    ap.add_argument("--averages", nargs="+", default=list(AVERAGES), choices=AVERAGES)
     args = ap.parse_args()
-    {"committed": part_committed, "run": part_run, "plot": part_plot}[args.part](args)
+    {"committed": part_committed, "plot": part_plot}[args.part](args)
 
 
 if __name__ == "__main__":
