@@ -1,7 +1,7 @@
-"""Tests of the quintic spline kernel (METHOD.md §1).
+"""Tests of the quintic spline kernel (docs/method.md §1).
 
 Every reference number here is either an exact mathematical identity (normalisation,
-F·r = dW/dr, finite-difference derivative) or a check value of METHOD.md §1, which we
+F·r = dW/dr, finite-difference derivative) or a check value of docs/method.md §1, which we
 re-derived independently while writing these tests.
 """
 import itertools
@@ -17,7 +17,7 @@ import sphjax  # noqa: F401  (enables float64 in JAX)
 from sphjax import kernels
 
 DIMS = (1, 2, 3)
-# α_d h^d of METHOD.md §1, written out independently of kernels.py.
+# α_d h^d of docs/method.md §1, written out independently of kernels.py.
 ALPHA = {1: 1.0 / 120.0, 2: 7.0 / (478.0 * math.pi), 3: 1.0 / (120.0 * math.pi)}
 # Surface of the unit sphere in d dimensions (1-D: the two points ±1).
 SPHERE = {1: 2.0, 2: 2.0 * math.pi, 3: 4.0 * math.pi}

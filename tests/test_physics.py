@@ -1,4 +1,4 @@
-"""Unit tests of the core physics (METHOD.md §2 density, §4 momentum, §8 time step, §9
+"""Unit tests of the core physics (docs/method.md §2 density, §4 momentum, §8 time step, §9
 integration) on the small periodic two-phase lattice of `planar_lattice`; the §5 colour
 gradient and surface stress are in test_surface.py.
 """
@@ -94,7 +94,7 @@ def test_force_evaluation_conserves_momentum(disordered):
 
 
 def _direct_acceleration(pos, vel, phase, mass, rho0, eta, sigma, p0, chi, h, box):
-    """METHOD.md §1–§5 written out with dense numpy arrays (no neighbour list)."""
+    """docs/method.md §1–§5 written out with dense numpy arrays (no neighbour list)."""
     d = pos[:, None, :] - pos[None, :, :]
     d -= np.asarray(box) * np.round(d / np.asarray(box))
     r = np.linalg.norm(d, axis=-1)

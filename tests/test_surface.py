@@ -1,5 +1,5 @@
 """Colour gradient, CSS stress and surface force on the planar interfaces of the periodic
-two-phase lattice (METHOD.md §5; `planar_lattice`): row values, tracelessness, locality and
+two-phase lattice (docs/method.md §5; `planar_lattice`): row values, tracelessness, locality and
 the force balance across a flat interface."""
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Tests of the analytical references in sphjax.theory (METHOD.md §7.1, §10.2–10.7)."""
+"""Tests of the analytical references in sphjax.theory (docs/method.md §7.1, §10.2–10.7)."""
 import math
 
 import numpy as np
