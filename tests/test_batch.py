@@ -95,6 +95,7 @@ def test_member_needing_smaller_dt_is_refused():
 SHARDED = textwrap.dedent("""
     import json, sys
     import jax, jax.numpy as jnp, numpy as np
+    jax.config.update("jax_enable_x64", True)
     import sphjax
     from sphjax.derivatives import sweep
     assert jax.device_count() == 2, jax.devices()
