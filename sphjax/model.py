@@ -63,23 +63,36 @@ class Particles:
     ``wall_mirror`` ``[N_w, d]``, the vector 2 d_w n_w from each wall particle to its mirror
     point in the fluid (d_w its depth below the wall surface, n_w the normal into the fluid),
     which the mirror-point averages of ``contact_line="smooth_image"`` need; shape ``[N_w, 0]`` where the builder does not
-    know the wall's surface. Build with `Particles.of`, which derives ``wall_ids`` from ``is_wall``."""
+    know the wall's surface; and ``wall_weight`` ``[N_w]``, V_w/Δx^d of each wall particle, the
+    number of fluid particles it stands for in the density sum (1 on a lattice; a curved wall's
+    rings, `geometry.wall_particles`, weigh their share of the layer's area).
+    Build with `Particles.of`, which derives ``wall_ids`` from ``is_wall``."""
 
     phase: jax.Array
     mass: jax.Array
     is_wall: jax.Array
     wall_ids: jax.Array
     wall_mirror: jax.Array
+    wall_weight: jax.Array
 
     @classmethod
-    def of(cls, phase, mass, is_wall, wall_mirror=None) -> "Particles":
-        """``wall_mirror`` ``[N_w, d]`` in the order of the wall particles (None: not known)."""
+    def of(cls, phase, mass, is_wall, wall_mirror=None, wall_weight=None) -> "Particles":
+        """``wall_mirror`` ``[N_w, d]`` and ``wall_weight`` ``[N_w]`` in the order of the wall
+        particles (None: not known, and ones: every wall particle stands for one fluid particle),
+        both in the dtype of ``mass``."""
         wall_ids = np.flatnonzero(np.asarray(is_wall)).astype(np.int32)
         mass = jnp.asarray(mass)
         if wall_mirror is None:
             wall_mirror = np.zeros((len(wall_ids), 0))
+        if wall_weight is None:
+            wall_weight = np.ones(len(wall_ids))
+        wall_weight = jnp.asarray(wall_weight, dtype=mass.dtype)
+        if wall_weight.shape != (len(wall_ids),):
+            raise ValueError(f"wall_weight must have one entry per wall particle, shape [{len(wall_ids)}], "
+                             f"got {list(wall_weight.shape)}")
         return cls(phase=jnp.asarray(phase), mass=mass, is_wall=jnp.asarray(is_wall),
-                   wall_ids=jnp.asarray(wall_ids), wall_mirror=jnp.asarray(wall_mirror, dtype=mass.dtype))
+                   wall_ids=jnp.asarray(wall_ids), wall_mirror=jnp.asarray(wall_mirror, dtype=mass.dtype),
+                   wall_weight=wall_weight)
 
     def replace(self, **kw) -> "Particles":
         return dataclasses.replace(self, **kw)

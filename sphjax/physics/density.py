@@ -11,9 +11,10 @@ from ..neighbours import Pairs
 def number_density(pairs: Pairs, model: Model, weight=None):
     """σ_i = Σ_j ω_j W_ij over all particles j (fluid and wall), the self term W(0) included.
 
-    ω_j = 1 for fluid particles; wall particles, fixed on the initial lattice, count as
-    ω_w = ρ_w/ρ0 fluid particles (`wall_compression`), so that fluid compressed against a wall
-    (a hydrostatic column) sees a wall as dense as itself. ``weight=None`` means ω ≡ 1.
+    ω_j (``weight`` ``[N]``, `number_weight`) is the number of fluid particles particle j stands
+    for: 1 for fluid particles, w_w c_w for a wall particle of weight w_w (V_w/Δx^d,
+    ``particles.wall_weight``) compressed by c_w = ρ_w/ρ0 (`wall_compression`).
+    ``weight=None`` means ω ≡ 1.
     """
     self_term = kernel_functions(model.kernel)[2](model.h, model.dim)  # a Python float: keeps the model's dtype
     w = pairs.w if weight is None else pairs.w * pairs.gather(weight)
@@ -21,17 +22,33 @@ def number_density(pairs: Pairs, model: Model, weight=None):
 
 
 def wall_compression(pressure, particles: Particles, params: Params, model: Model):
-    """ω_w = ρ_w/ρ0 = [(p_w − χ)/p0 + 1]^(1/γ) from the wall pressure (Adami 2012 eq. 28; the
-    ratio is the same for every phase because p0 and χ are common); 1 for fluid particles."""
+    """c_w = ρ_w/ρ0 = [(p_w − χ)/p0 + 1]^(1/γ) from the wall pressure (Adami 2012 eq. 28; the
+    ratio is the same for every phase because p0 and χ are common); 1 for fluid particles.
+    Wall particles, fixed in place, count as compressed like the fluid they hold (a hydrostatic
+    column sees a wall as dense as itself)."""
     ratio = jnp.clip((pressure - params.chi) / params.p0 + 1.0, 1e-3) ** (1.0 / model.gamma)
     return jnp.where(particles.is_wall, ratio, 1.0)
 
 
-def particle_volume(sigma_n, particles: Particles, model: Model, weight=None):
-    """V_i = 1/σ_i for fluid particles; V_w = Δx^d/ω_w for wall particles (Δx^d if ω ≡ 1)."""
-    wall_volume = jnp.asarray(model.dx**model.dim, dtype=sigma_n.dtype)
-    if weight is not None:
-        wall_volume = wall_volume / weight
+def wall_weight(particles: Particles):
+    """``[N]``: w_w = V_w/Δx^d (``particles.wall_weight``) on the wall particles, 1 on fluid ones."""
+    ones = jnp.ones_like(particles.mass)
+    return ones.at[particles.wall_ids].set(particles.wall_weight.astype(ones.dtype))
+
+
+def number_weight(particles: Particles, compression=None):
+    """ω_j of `number_density`: w_w c_w on wall particles (`wall_weight`, ``compression`` c_w
+    from `wall_compression`; None: c ≡ 1), 1 on fluid particles."""
+    weight = wall_weight(particles)
+    return weight if compression is None else weight * compression
+
+
+def particle_volume(sigma_n, particles: Particles, model: Model, compression=None):
+    """V_i = 1/σ_i for fluid particles; V_w = Δx^d w_w/c_w for wall particles (`wall_weight`,
+    ``compression`` c_w from `wall_compression`; None: c ≡ 1)."""
+    wall_volume = jnp.asarray(model.dx**model.dim, dtype=sigma_n.dtype) * wall_weight(particles).astype(sigma_n.dtype)
+    if compression is not None:
+        wall_volume = wall_volume / compression
     return jnp.where(particles.is_wall, wall_volume, 1.0 / sigma_n)
 
 
