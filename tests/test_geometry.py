@@ -2,7 +2,7 @@
 nearest surface point of a tilted plane, a disc (convex, a fibre), a pipe (concave: ~Disc and
 Box − Disc), a box (faces, edges, corners, inside and outside) and their unions, intersections
 and differences; the JSON round trip a result file uses (the former {"planes": [...]} too);
-`jit` with a shape as a static argument; the channel's wall mirror offsets. No simulation."""
+`jit` with a shape as a static argument; the channel walls' mirror images. No simulation."""
 import dataclasses
 import json
 import math
@@ -14,7 +14,6 @@ import pytest
 
 from sphjax.geometry import (Box, Complement, Difference, Disc, Intersection, Plane, Shape, Union, components,
                              from_dict, lattice)
-from sphjax.scenes.channel import walled_channel
 
 
 def _tilted(alpha=30.0, point=(0.2, -0.1)):
@@ -162,14 +161,18 @@ def test_former_planes_format_reads_as_a_union_bit_for_bit():
     assert from_dict(json.loads(json.dumps(Union(planes).as_dict()))).shapes == planes
 
 
-@pytest.mark.parametrize("lattice_name", ["square", "hexagonal"])
-def test_channel_mirror_offsets_are_the_walls_mirror_points(lattice_name):
-    channel = walled_channel(1.0, 0.5, 1 / 20, 1.0, lattice_name)
-    surfaces = Plane((0.0, 0.0), (0.0, 1.0)) | Plane((0.0, channel.lid_y), (0.0, -1.0))
-    x = jnp.asarray(channel.walls)
-    np.testing.assert_allclose(surfaces.mirror(x) - x, channel.wall_mirror, atol=1e-12)
-    assert np.all(np.asarray(surfaces.signed_distance(x)) > 0)
-    assert np.all(np.asarray(surfaces.signed_distance(jnp.asarray(channel.fluid))) < 0)
+def test_channel_walls_mirror_onto_the_fluid_lattice():
+    """The mirror image of each wall row of the channel (floor and lid) is a fluid row: on the
+    square lattice 2 φ n maps the cell centres below y = 0 and above y = H onto those inside."""
+    dx, width, height = 1 / 20, 1.0, 0.5
+    walls = Plane((0.0, 0.0), (0.0, 1.0)) | Plane((0.0, height), (0.0, -1.0))
+    fluid = lattice((0.0, 0.0), (width, height), dx)
+    x = np.concatenate([lattice((0.0, -3 * dx), (width, 0.0), dx), lattice((0.0, height), (width, height + 3 * dx), dx)])
+    image = np.asarray(walls.mirror(jnp.asarray(x)))
+    assert np.all(np.asarray(walls.signed_distance(jnp.asarray(x))) > 0)
+    assert np.all(np.asarray(walls.signed_distance(jnp.asarray(fluid))) < 0)
+    nearest = np.min(np.linalg.norm(image[:, None, :] - fluid[None, :, :], axis=-1), axis=1)
+    assert nearest.max() < 1e-12
 
 
 def test_lattice_is_cell_centres_in_index_order():

@@ -23,7 +23,6 @@ from sphjax.kernels import quintic_w
 from sphjax.model import Domain, Model, Particles
 from sphjax.neighbours import pair_geometry
 from sphjax.physics import density
-from sphjax.scenes.channel import walled_channel
 
 DX = 1.0
 
@@ -39,10 +38,16 @@ def _walls(solid, h, half=12.0):
 
 @pytest.mark.parametrize("h_factor", [1.0, 1.3])
 def test_axis_aligned_planes_are_the_channel_walls_bit_for_bit(h_factor):
+    """The floor and lid of the channel give the lattice rows of the two slabs ceil(3h/Δx) deep,
+    floor then lid, as the channel's walls were always laid (`lattice` of each slab)."""
     W, H, dx = 2.0, 1.0, 1 / 30
     x, w = wall_particles(Plane((0, 0), (0, 1)) | Plane((0, H), (0, -1)), dx=dx, depth=3 * h_factor * dx,
                           lo=(0, 0), hi=(W, H), periodic=(True, False))
-    np.testing.assert_array_equal(x, walled_channel(W, H, dx, h_factor).walls)
+    rows = math.ceil(3 * h_factor - 1e-9)
+    nx, ny = round(W / dx), round(H / dx)
+    former = np.concatenate([lattice((0.0, -rows * dx), (nx * dx, 0.0), dx),
+                             lattice((0.0, ny * dx), (nx * dx, ny * dx + rows * dx), dx)])
+    np.testing.assert_array_equal(x, former)
     np.testing.assert_array_equal(w, np.ones(len(x)))
 
 
