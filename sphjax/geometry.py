@@ -32,8 +32,10 @@ n = ceil(D/Δx) layers at the depths (k + ½)Δx below the surface, k < n, each 
 particle, so that a fluid particle near the wall sees a wall of the fluid's own number density
 1/Δx^d on the other side of the surface:
 
-    plane along an axis   the square lattice ``lattice`` of the slab n Δx deep (the fluid's own
-                          lattice continued through the surface, as the channel walls always were);
+    plane along an axis   the square lattice ``lattice`` of the slab n Δx deep, over [lo, hi) on
+                          the periodic axes and n Δx wider on each side of the open ones (the
+                          fluid's own lattice continued through the surface, as the channel
+                          walls always were);
     plane at an angle     rows parallel to it, Δx apart along it, weight 1;
     disc                  rings r_k = R ∓ (k + ½)Δx (inside a solid disc / outside it for a pipe)
                           of n_k = round(2π r_k/Δx) particles, alternate rings turned by half a

@@ -54,7 +54,8 @@ def test_axis_aligned_planes_are_the_channel_walls_bit_for_bit(h_factor):
 SOLIDS = {"fibre 3dx": Disc((0.3, -0.2), 3.0), "fibre 6dx": Disc((0.0, 0.0), 6.0),
           "pipe 3dx": ~Disc((0.3, -0.2), 3.0), "pipe 6dx": Box((-12.0, -12.0), (12.0, 12.0)) - Disc((0.0, 0.0), 6.0),
           "plane 15°": _inclined(15.0), "plane 30°": _inclined(30.0),
-          "plane and fibre": Plane((0.0, -4.0), (0.0, 1.0)) | Disc((0.0, -2.5), 3.0)}
+          "plane and fibre": Plane((0.0, -4.0), (0.0, 1.0)) | Disc((0.0, -2.5), 3.0),
+          "box": Box((-4.0, -3.0), (5.0, 2.0)), "box hole": ~Box((-6.0, -5.0), (7.0, 4.0))}
 
 
 @pytest.mark.parametrize("name", SOLIDS)
@@ -79,6 +80,16 @@ def test_ring_weights_add_up_to_the_annulus(radius, h):
     assert np.sum(w) * DX**2 == pytest.approx(math.pi * (radius**2 - max(radius - n * DX, 0.0) ** 2), rel=1e-12)
     x, w = _walls(~Disc((0.0, 0.0), radius), h, half=radius)
     assert np.sum(w) * DX**2 == pytest.approx(math.pi * ((radius + n * DX) ** 2 - radius**2), rel=1e-12)
+
+
+@pytest.mark.parametrize("radius", [1.6, 3.0])
+def test_ball_shells_add_up_to_the_shell_volume(radius):
+    """3-D: Σ w_w Δx³ = 4π/3 (R³ − (R − nΔx)³) (to the centre when the shells reach it), the
+    shells in the solid and no two particles closer than Δx/2."""
+    ball = Disc((0.0, 0.0, 0.0), radius)
+    x, w = wall_particles(ball, dx=DX, depth=3.0, lo=(-5.0,) * 3, hi=(5.0,) * 3, periodic=(False,) * 3)
+    assert np.sum(w) * DX**3 == pytest.approx(4 * math.pi / 3 * (radius**3 - max(radius - 3 * DX, 0.0) ** 3), rel=1e-12)
+    assert np.all(np.asarray(ball.signed_distance(jnp.asarray(x))) > 0) and not cKDTree(x).query_pairs(0.5 * DX)
 
 
 def _number_density(points, positions, weights, h):
