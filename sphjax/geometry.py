@@ -47,7 +47,9 @@ of a curved wall are shorter or longer than the surface), so each carries the we
 w = V_w/Δx^d, its share of the layer's area 2π r_k Δx (volume in 3-D): the density sum counts a
 wall particle as w fluid particles and its volume is w Δx^d (`physics.density`). The weights of a
 disc's rings add up to the area of the annulus they fill (the disc's area when it is filled to
-its centre), so the wall's number density is right on average around a wall of any curvature.
+its centre), so that the wall's number density near its surface does not depend on how n_k
+was rounded: a curved wall of any radius supplies the half of 1/Δx^d that a continuum solid
+would (tests/test_wall_layers.py).
 Combined shapes collect their members' layers (inside layers for the members of a union or
 intersection and a difference's solid, outside layers for its hole and under a complement) and
 keep a candidate only where it lies in the solid within D + Δx/2 of the surface, where its own

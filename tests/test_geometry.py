@@ -148,7 +148,8 @@ def test_round_trip_through_json_and_static_jit(shape):
     for a, b in zip(f(x, back), (shape.signed_distance(x), shape.normal(x), shape.mirror(x))):
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-14)  # compiled: rounding may differ
     x32 = x.astype(jnp.float32)
-    assert {shape.signed_distance(x32).dtype, shape.normal(x32).dtype, shape.mirror(x32).dtype} == {np.dtype(np.float32)}
+    dtypes = {shape.signed_distance(x32).dtype, shape.normal(x32).dtype, shape.mirror(x32).dtype}
+    assert dtypes == {np.dtype(np.float32)}
 
 
 def test_former_planes_format_reads_as_a_union_bit_for_bit():
@@ -167,7 +168,8 @@ def test_channel_walls_mirror_onto_the_fluid_lattice():
     dx, width, height = 1 / 20, 1.0, 0.5
     walls = Plane((0.0, 0.0), (0.0, 1.0)) | Plane((0.0, height), (0.0, -1.0))
     fluid = lattice((0.0, 0.0), (width, height), dx)
-    x = np.concatenate([lattice((0.0, -3 * dx), (width, 0.0), dx), lattice((0.0, height), (width, height + 3 * dx), dx)])
+    x = np.concatenate([lattice((0.0, -3 * dx), (width, 0.0), dx),
+                        lattice((0.0, height), (width, height + 3 * dx), dx)])
     image = np.asarray(walls.mirror(jnp.asarray(x)))
     assert np.all(np.asarray(walls.signed_distance(jnp.asarray(x))) > 0)
     assert np.all(np.asarray(walls.signed_distance(jnp.asarray(fluid))) < 0)

@@ -11,7 +11,6 @@ particle as w_w c_w fluid particles and gives it the volume Δx^d w_w/c_w (docs/
 """
 import math
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -185,7 +184,8 @@ def test_density_sum_counts_wall_weight_times_compression(compression):
     np.testing.assert_allclose(sigma_n, expected, rtol=1e-12)
     volume = np.asarray(density.particle_volume(sigma_n, particles, model, c))
     walls = np.asarray(particles.wall_ids)
-    np.testing.assert_allclose(volume[walls], model.dx**2 * weight_of(position[walls]) / (compression or 1.0), rtol=1e-14)
+    expected_volume = model.dx**2 * weight_of(position[walls]) / (compression or 1.0)
+    np.testing.assert_allclose(volume[walls], expected_volume, rtol=1e-14)
 
 
 def test_unit_weights_are_today_bit_for_bit():
