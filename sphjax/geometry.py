@@ -583,8 +583,8 @@ def _box_layers(shape: Box, sign: float, box: _Reach) -> np.ndarray:
 
 def _kept(x: np.ndarray, solid: Shape, leaf: Shape, sign: float, box: _Reach) -> np.ndarray:
     """The candidates ``x`` of ``leaf`` that lie in the solid (0 < φ < depth + Δx/2), where the
-    leaf sets φ (φ = sign·φ_leaf to 10⁻³Δx), inside [lo, hi) on the periodic axes and within
-    ``depth`` of the box on the open ones."""
+    leaf sets φ (φ = sign·φ_leaf to 10⁻³Δx), inside [lo, hi) on the periodic axes and closer
+    than depth + Δx/2 to the box on the open ones (the n layers reach (n − ½)Δx < depth + Δx/2)."""
     if len(x) == 0:
         return np.zeros(0, dtype=bool)
     phi = np.asarray(solid.signed_distance(jnp.asarray(x)), dtype=float)
@@ -592,7 +592,7 @@ def _kept(x: np.ndarray, solid: Shape, leaf: Shape, sign: float, box: _Reach) ->
     gap = np.where(box.periodic, 0.0, np.maximum(np.maximum(box.lo - x, x - box.hi), 0.0))
     on_box = np.all(~box.periodic | ((x >= box.lo) & (x < box.hi)), axis=-1)
     return ((phi > 0) & (phi < box.depth + 0.5 * box.dx) & (np.abs(phi - own) <= 1e-3 * box.dx) & on_box
-            & (np.linalg.norm(gap, axis=-1) <= box.depth))
+            & (np.linalg.norm(gap, axis=-1) < box.depth + 0.5 * box.dx))
 
 
 def _first_of_close(x: np.ndarray, box: _Reach) -> np.ndarray:

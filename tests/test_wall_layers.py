@@ -35,10 +35,11 @@ def _walls(solid, h, half=12.0):
     return wall_particles(solid, dx=DX, depth=3 * h, lo=(-half, -half), hi=(half, half), periodic=(False, False))
 
 
-@pytest.mark.parametrize("h_factor", [1.0, 1.3])
+@pytest.mark.parametrize("h_factor", [1.0, 1.3, 1.5])
 def test_axis_aligned_planes_are_the_channel_walls_bit_for_bit(h_factor):
     """The floor and lid of the channel give the lattice rows of the two slabs ceil(3h/Δx) deep,
-    floor then lid, as the channel's walls were always laid (`lattice` of each slab)."""
+    floor then lid, as the channel's walls were always laid (`lattice` of each slab; at
+    h = 1.5Δx the outermost row lies 3h deep, to rounding)."""
     W, H, dx = 2.0, 1.0, 1 / 30
     x, w = wall_particles(Plane((0, 0), (0, 1)) | Plane((0, H), (0, -1)), dx=dx, depth=3 * h_factor * dx,
                           lo=(0, 0), hi=(W, H), periodic=(True, False))
