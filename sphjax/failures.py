@@ -10,8 +10,10 @@ The causes, in the order of priority used to name *the* cause when several fire 
 ``nan``               a non-finite position, velocity, density or pressure (any particle).
 ``left_domain``       a particle outside the `Domain` ``[lo, hi)`` on a non-periodic axis.
 ``wall_penetration``  a fluid particle inside a wall deeper than ``wall_margin`` dx: φ(x) > wall_margin·dx,
-                      φ the signed distance of ``scene.walls`` (`sphjax.geometry`, > 0 in the
-                      solid), so any wall orientation is checked. Scenes without walls are not.
+                      φ the signed distance of the solid ``scene.walls`` (any `sphjax.geometry.Shape`,
+                      > 0 in the solid): planes at any angle, discs, pipes, boxes and their
+                      combinations. The shape is static (the compiled guard closes over it,
+                      `step_flags`); the margin is data. Scenes without walls are not checked.
 ``density``           max over fluid particles of ``|ρ/ρ0 − 1|`` above ``max_density_error``
                       (default 10 × the scene's design density variation δ, ``scene.scales.delta``,
                       i.e. 0.1 for δ = 0.01).
@@ -107,19 +109,14 @@ def bounds(scene: Scene, limits: Limits, ke_bound: float) -> dict:
     """The check bounds as arrays for the jitted chunk (dynamic: changing them never recompiles).
 
     ``lo``/``hi`` ``[d]``: domain bounds on non-periodic axes, ∓inf on periodic ones;
-    ``wall_point``/``wall_normal`` ``[k, d]``: a point and the unit normal into the fluid of each
-    plane of ``scene.walls`` (k = 0 without walls), so that φ(x) = max_j −(x − p_j)·n_j;
     ``wall_depth``: the tolerated depth ``wall_margin``·dx; ``max_density_error`` and ``ke_bound``.
+    The wall itself is not data: `step_flags` takes the static ``scene.walls``.
     """
     m = scene.model
     ftype = m.float_dtype
     lo = [l if not p else -np.inf for l, p in zip(m.domain.lo, m.domain.periodic)]
     hi = [h if not p else np.inf for h, p in zip(m.domain.hi, m.domain.periodic)]
-    planes = scene.walls.planes if scene.walls is not None else ()
-    points = np.asarray([p.point for p in planes], dtype=float).reshape(len(planes), m.dim)
-    normals = np.asarray([p.normal for p in planes], dtype=float).reshape(len(planes), m.dim)
     return {"lo": jnp.asarray(lo, ftype), "hi": jnp.asarray(hi, ftype),
-            "wall_point": jnp.asarray(points, ftype), "wall_normal": jnp.asarray(normals, ftype),
             "wall_depth": jnp.asarray(limits.wall_margin * m.dx, ftype),
             "max_density_error": jnp.asarray(limits.density_bound(scene), ftype),
             "ke_bound": jnp.asarray(ke_bound, ftype)}
@@ -128,11 +125,12 @@ def bounds(scene: Scene, limits: Limits, ke_bound: float) -> dict:
 # ----------------------------------------------------------------------------- the jitted checks
 
 
-def wall_distance(x, point, normal):
-    """φ(x) = max_j −(x − p_j)·n_j ``[N]`` of positions ``x[N, d]`` for planes ``point``/``normal``
-    ``[k, d]`` (`geometry.Walls.signed_distance`; −inf for k = 0); jittable."""
-    phi = -jnp.sum((x[:, None, :] - point[None]) * normal[None], axis=-1)  # [N, k]
-    return jnp.max(phi, axis=-1, initial=-jnp.inf)
+def wall_distance(x, walls):
+    """φ(x) ``[N]`` of positions ``x[N, d]``: the signed distance of the solid ``walls`` (a
+    `geometry.Shape`, > 0 inside it), −inf everywhere for ``walls=None``; jittable."""
+    if walls is None:
+        return jnp.full(x.shape[:-1], -jnp.inf, x.dtype)
+    return walls.signed_distance(x)
 
 
 def _density_deviation(state, particles, params, n_phases):
@@ -140,14 +138,17 @@ def _density_deviation(state, particles, params, n_phases):
     return jnp.abs(state.density / rho0 - 1.0)
 
 
-def step_flags(state: State, particles, params, model, b: dict):
-    """``(flags[len(CAUSES)] bool, total fluid kinetic energy)`` of one state; jittable."""
+def step_flags(state: State, particles, params, model, b: dict, walls=None):
+    """``(flags[len(CAUSES)] bool, total fluid kinetic energy)`` of one state; jittable.
+
+    ``b``: `bounds` (traced data); ``walls``: the scene's solid (``scene.walls``, a static
+    `geometry.Shape`, closed over by the caller), None: no wall-penetration check."""
     fluid = ~particles.is_wall
     finite = (jnp.all(jnp.isfinite(state.position)) & jnp.all(jnp.isfinite(state.velocity))
               & jnp.all(jnp.isfinite(state.density)) & jnp.all(jnp.isfinite(state.pressure)))
     x = state.position
     outside = jnp.any((x < b["lo"]) | (x >= b["hi"]))
-    depth = wall_distance(x, b["wall_point"], b["wall_normal"])
+    depth = wall_distance(x, walls)
     penetrated = jnp.any(fluid & (depth > b["wall_depth"]))
     dens = jnp.max(jnp.where(fluid, _density_deviation(state, particles, params, model.n_phases), 0.0))
     ke = jnp.sum(jnp.where(fluid, 0.5 * particles.mass * jnp.sum(state.velocity**2, axis=-1), 0.0))
@@ -207,8 +208,7 @@ def diagnose(state: State, scene: Scene, b: dict, flags) -> list[dict]:
                             zip(scene.model.domain.lo, scene.model.domain.hi, scene.model.domain.periodic) if not per)
             text = f"{int(out_mask.sum())} particle(s) outside the domain {box} on its non-periodic axes (positions)"
         elif cause == "wall_penetration":
-            depth = np.asarray(wall_distance(jnp.asarray(x), jnp.asarray(b["wall_point"], x.dtype),
-                                             jnp.asarray(b["wall_normal"], x.dtype)))
+            depth = np.asarray(wall_distance(jnp.asarray(x), scene.walls), dtype=float)
             allowed = float(b["wall_depth"])
             mask = fluid & (depth > allowed)
             idx = _top(depth, mask)

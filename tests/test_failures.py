@@ -19,7 +19,7 @@ import pytest
 
 import sphjax
 from sphjax import failures, io
-from sphjax.geometry import Plane, Walls
+from sphjax.geometry import Box, Disc, Plane
 from sphjax.model import Domain
 from sphjax.scenes import periodic_drop, square_drop
 from sphjax.scenes.base import assemble, lattice, sigma_matrix
@@ -123,7 +123,7 @@ def _channel():
     return assemble(name="channel", kwargs={}, position=x, phase=np.where(is_wall, 1, 0), is_wall=is_wall,
                     domain=domain, dx=DX, h_factor=1.0, rho0=[1.0], eta=[0.1], sigma=sigma_matrix(1, True),
                     gravity=(0.0, 0.0), length=depth, sound_speed=10.0,
-                    walls=Walls((Plane((0.0, 0.0), (0.0, 1.0)), Plane((0.0, depth), (0.0, -1.0)))))
+                    walls=Plane((0.0, 0.0), (0.0, 1.0)) | Plane((0.0, depth), (0.0, -1.0)))
 
 
 @pytest.fixture(scope="module")
@@ -222,6 +222,33 @@ def test_reference_energy_rule():
     assert failures.Limits().density_bound(periodic_drop(dx=DX, delta=0.02)) == pytest.approx(0.2)
 
 
+def _solid_scene(solid, fluid, wall):
+    """Fluid particles ``fluid`` and wall particles ``wall`` around the solid ``solid``."""
+    x = np.concatenate([fluid, wall])
+    is_wall = np.arange(len(x)) >= len(fluid)
+    domain = Domain((-1.0, -1.0), (2.0, 2.0), (False, False))
+    return assemble(name="solid", kwargs={}, position=x, phase=np.where(is_wall, 1, 0), is_wall=is_wall,
+                    domain=domain, dx=DX, h_factor=1.0, rho0=[1.0], eta=[0.1], sigma=sigma_matrix(1, True),
+                    gravity=(0.0, 0.0), length=0.2, sound_speed=10.0, walls=solid)
+
+
+def _assert_penetration_caught(scene, index, target, depth):
+    """Particle ``index`` moved to ``target`` (``depth`` inside the solid) is flagged with that
+    depth, and only beyond wall_margin; margins are data (one compilation)."""
+    check = jax.jit(lambda s, b: failures.step_flags(s, scene.particles, scene.params, scene.model, b,
+                                                     scene.walls)[0])
+    b = failures.bounds(scene, failures.Limits(), ke_bound=1.0)
+    assert not np.asarray(check(scene.state, b)).any()
+    pushed = scene.state.replace(position=scene.state.position.at[index].set(jnp.asarray(target)))
+    assert list(np.asarray(check(pushed, b))) == [False, False, True, False, False]
+    lenient = failures.bounds(scene, failures.Limits(wall_margin=2 * depth / DX), ke_bound=1.0)
+    assert not np.asarray(check(pushed, lenient)).any()
+    assert check._cache_size() == 1  # the margin is data: no recompilation
+    found = failures.diagnose(pushed, scene, b, np.asarray(check(pushed, b)))
+    assert found[0]["cause"] == "wall_penetration" and found[0]["worst"][0][0] == index
+    assert f"up to {depth:.4g} = {depth / DX:.3g} dx beyond its surface" in found[0]["text"]
+
+
 @pytest.mark.parametrize("alpha", [0.0, 30.0, 90.0, 135.0])
 def test_penetration_check_works_for_any_wall_orientation(alpha):
     """A single plane wall through (0.5, 0.5) with normal at angle α: fluid particles on its fluid
@@ -231,24 +258,55 @@ def test_penetration_check_works_for_any_wall_orientation(alpha):
     point = np.array([0.5, 0.5])
     fluid = point + DX * np.array([[a + 0.5 * b, b + 0.5] for a in range(-6, 7) for b in range(4)]) @ np.stack([t, n])
     wall = point + DX * np.array([[a + 0.5, -(b + 0.5)] for a in range(-6, 7) for b in range(3)]) @ np.stack([t, n])
-    x = np.concatenate([fluid, wall])
-    is_wall = np.arange(len(x)) >= len(fluid)
-    domain = Domain((-1.0, -1.0), (2.0, 2.0), (False, False))
-    scene = assemble(name="plane", kwargs={}, position=x, phase=np.where(is_wall, 1, 0), is_wall=is_wall,
-                     domain=domain, dx=DX, h_factor=1.0, rho0=[1.0], eta=[0.1], sigma=sigma_matrix(1, True),
-                     gravity=(0.0, 0.0), length=0.2, sound_speed=10.0,
-                     walls=Walls((Plane(tuple(point), tuple(n)),)))
-    check = jax.jit(lambda s, b: failures.step_flags(s, scene.particles, scene.params, scene.model, b)[0])
-    b = failures.bounds(scene, failures.Limits(), ke_bound=1.0)
-    assert not np.asarray(check(scene.state, b)).any()
-    pushed = scene.state.replace(position=scene.state.position.at[0].set(jnp.asarray(point - 0.25 * DX * n)))
-    assert list(np.asarray(check(pushed, b))) == [False, False, True, False, False]
-    lenient = failures.bounds(scene, failures.Limits(wall_margin=0.5), ke_bound=1.0)
-    assert not np.asarray(check(pushed, lenient)).any()
-    assert check._cache_size() == 1  # the margin and the planes are data: no recompilation
-    found = failures.diagnose(pushed, scene, b, np.asarray(check(pushed, b)))
-    assert found[0]["cause"] == "wall_penetration" and found[0]["worst"][0][0] == 0
-    assert "up to 0.0125 = 0.25 dx beyond its surface" in found[0]["text"]
+    scene = _solid_scene(Plane(tuple(point), tuple(n)), fluid, wall)
+    _assert_penetration_caught(scene, 0, point - 0.25 * DX * n, 0.25 * DX)
+
+
+def _rings(centre, radii):
+    """Points on circles of ``radii`` about ``centre``, about DX apart along each."""
+    out = []
+    for r in radii:
+        k = max(int(round(2 * math.pi * r / DX)), 1)
+        a = 2 * math.pi * (np.arange(k) + 0.5) / k
+        out.append(np.asarray(centre) + r * np.stack([np.cos(a), np.sin(a)], 1))
+    return np.concatenate(out)
+
+
+@pytest.mark.parametrize("concave", [False, True])
+def test_penetration_check_on_a_curved_wall(concave):
+    """A fibre (Disc) and a pipe (Box − Disc) of radius 0.3: rings of fluid on the fluid side
+    pass; one fluid particle moved 0.3 dx into the solid along the local normal is caught, with
+    its depth, whatever its angle."""
+    centre, radius = np.array([0.5, 0.5]), 0.3
+    inward = np.arange(3) + 0.5
+    if concave:
+        solid = Box((0.0, 0.0), (1.0, 1.0)) - Disc(tuple(centre), radius)
+        fluid, wall = _rings(centre, radius - DX * inward), _rings(centre, radius + DX * inward)
+    else:
+        solid = Disc(tuple(centre), radius)
+        fluid, wall = _rings(centre, radius + DX * inward), _rings(centre, radius - DX * inward)
+    scene = _solid_scene(solid, fluid, wall)
+    index = 5  # on the ring next to the wall, at an oblique angle
+    u = (fluid[index] - centre) / np.linalg.norm(fluid[index] - centre)
+    target = centre + (radius + (0.3 if concave else -0.3) * DX) * u
+    _assert_penetration_caught(scene, index, target, 0.3 * DX)
+
+
+def test_wall_penetration_of_a_fibre_in_simulate():
+    """The guarded chunk closes over the scene's solid: a particle kicked into a fibre stops the run."""
+    centre, radius = np.array([0.5, 0.5]), 0.3
+    inward = np.arange(3) + 0.5
+    fluid = _rings(centre, radius + DX * inward)
+    scene = _solid_scene(Disc(tuple(centre), radius), fluid, _rings(centre, radius - DX * inward))
+    dt = float(scene.params.dt)
+    index = 5
+    u = (fluid[index] - centre) / np.linalg.norm(fluid[index] - centre)
+    start = _kicked(scene, index, -u * 0.75 * DX / dt)  # from 0.5 dx outside to 0.25 dx inside
+    with pytest.raises(sphjax.SimulationError) as exc:
+        sphjax.simulate(scene, 5 * dt, n_records=1, initial_state=start)
+    e = exc.value
+    assert e.cause == "wall_penetration" and e.step == 1 and e.worst[0]["worst"][0][0] == index
+    assert "0.25 dx beyond its surface" in str(e)
 
 
 def test_scene_without_scales_is_refused(channel):

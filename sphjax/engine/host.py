@@ -33,11 +33,12 @@ from .steps import make_step
 
 
 @functools.lru_cache(maxsize=32)
-def failure_guard(model: Model) -> Callable:
+def failure_guard(model: Model, walls=None) -> Callable:
     """``guard(state, particles, params, bounds) -> (flags, ke, bad)``: `failures.step_flags`,
-    bad when any flag is raised and ``bounds["enabled"]``."""
+    bad when any flag is raised and ``bounds["enabled"]``. ``walls``: the scene's solid (a
+    hashable `geometry.Shape`, closed over: the penetration check; None: not checked)."""
     def guard(state, particles, params, bounds):
-        flags, ke = failures.step_flags(state, particles, params, model, bounds)
+        flags, ke = failures.step_flags(state, particles, params, model, bounds, walls)
         return flags, ke, jnp.any(flags) & bounds["enabled"]
 
     return guard
@@ -50,15 +51,16 @@ def builtin_observables(model: Model) -> Callable:
 
 
 @functools.lru_cache(maxsize=32)
-def compiled_chunk(model: Model, n_steps: int) -> Callable:
+def compiled_chunk(model: Model, n_steps: int, walls=None) -> Callable:
     """``chunk(state, nbrs, particles, params, bounds) -> dict``: ``n_steps`` guarded steps as one
     chunk. Keys: state (the last good state), nbrs, overflow, overflow_at (the in-chunk index of
     the first overflowing step, −1 if none), rebuilds, failed, done (good steps), flags,
     bad_state (the first failing state, if failed), ke_max (largest kinetic energy of the good
     steps), observables (`run_observables` of ``state``). ``bounds`` come from
-    `failures.bounds` plus "enabled"."""
+    `failures.bounds` plus "enabled"; ``walls``: the scene's solid (``scene.walls``, static),
+    whose signed distance the guard's penetration check reads (None: no check)."""
     run = chunked_scan(make_step(model), n_steps, chunk=n_steps, observe=builtin_observables(model),
-                       guard=failure_guard(model))
+                       guard=failure_guard(model, walls))
 
     def chunk(state, nbrs, particles, params, bounds):
         state, nbrs, aux = run(state, nbrs, particles, params, bounds)
@@ -69,8 +71,8 @@ def compiled_chunk(model: Model, n_steps: int) -> Callable:
 
 
 @functools.lru_cache(maxsize=32)
-def _flags_fn(model: Model) -> Callable:
-    return jax.jit(lambda state, particles, params, b: failures.step_flags(state, particles, params, model, b))
+def _flags_fn(model: Model, walls=None) -> Callable:
+    return jax.jit(lambda state, particles, params, b: failures.step_flags(state, particles, params, model, b, walls))
 
 
 @functools.lru_cache(maxsize=32)
@@ -174,10 +176,10 @@ class HostLoop:
                 if self.writer is not None:
                     self.writer.flush()
                 if self.run_plan["check"]:
-                    flags, _ = _flags_fn(scene.model)(state, sp, scene.params, self._bounds())
+                    flags, _ = _flags_fn(scene.model, scene.walls)(state, sp, scene.params, self._bounds())
                     if np.asarray(flags).any():
                         self._fail(state, state, nbrs, np.asarray(flags), 0, rows, initial=True)
-            chunk = compiled_chunk(scene.model, self.run_plan["steps_per_chunk"])
+            chunk = compiled_chunk(scene.model, self.run_plan["steps_per_chunk"], scene.walls)
             while self.c["chunk"] < self.n_chunks:
                 b = self._bounds()
                 out, h = self._chunk(chunk, state, nbrs, b)
