@@ -132,11 +132,14 @@ def test_the_drop_sits_on_the_plane_nearest_its_centroid():
     point, normal, tangent = (np.asarray(v) for v in drop_shape.wall_frame(scene.state, scene))
     np.testing.assert_array_equal(normal, [0.0, 1.0])  # the floor, not the lid
     np.testing.assert_array_equal(tangent, [1.0, 0.0])
+    drop = (np.asarray(scene.particles.phase) == 0) & ~np.asarray(scene.particles.is_wall)
+    centroid = np.asarray(scene.state.position)[drop].mean(0)
+    np.testing.assert_allclose(point, [centroid[0], 0.0], atol=1e-12)  # the base point under the centroid
     # turned by 180° about the channel's middle, the drop hangs from the top plane (the old floor)
     hanging = rotated(scene, 180.0, centre=(1.0, 0.5))
     point, normal, _ = (np.asarray(v) for v in drop_shape.wall_frame(hanging.state, hanging))
     np.testing.assert_allclose(normal, [0.0, -1.0], atol=1e-15)
-    np.testing.assert_allclose(point, [2.0, 1.0], atol=1e-15)
+    np.testing.assert_allclose(point, [2.0 - centroid[0], 1.0], atol=1e-12)
     assert _measure(hanging)["drop_height"] == pytest.approx(flat["drop_height"], abs=1e-9)
 
 
