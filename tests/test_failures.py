@@ -19,10 +19,10 @@ import pytest
 
 import sphjax
 from sphjax import failures, io
-from sphjax.geometry import Box, Disc, Plane
+from sphjax.geometry import Box, Disc, Plane, lattice
 from sphjax.model import Domain
 from sphjax.scenes import periodic_drop, square_drop
-from sphjax.scenes.base import assemble, lattice, sigma_matrix
+from sphjax.scenes.base import assemble, sigma_matrix
 
 DX = 1 / 20
 
