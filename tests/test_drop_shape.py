@@ -32,7 +32,7 @@ def _cap_scene(theta, dx, area=0.5, box_width=2.0, box_height=1.0):
 def _measure(scene, state=None):
     def all_shapes(state):
         return {name: getattr(drop_shape, name)(state, scene)
-                for name in ("contact_angle", "contact_angle_simple", "drop_height", "base_width")}
+                for name in ("contact_angle", "contact_angle_simple", "drop_height", "base_width", "wetted_length")}
     out = jax.jit(all_shapes)(scene.state if state is None else state)
     return {k: float(v) for k, v in out.items()}
 
@@ -52,6 +52,7 @@ def test_cap_shape_observables(theta, inv_dx):
     assert got["contact_angle"] == pytest.approx(theta, abs=tol)
     assert got["drop_height"] == pytest.approx(cap["height"], abs=dx)
     assert got["base_width"] == pytest.approx(cap["base"], abs=dx)
+    assert got["wetted_length"] == pytest.approx(cap["base"], abs=dx)  # the contact points' distance
 
 
 @pytest.mark.slow
@@ -123,7 +124,7 @@ def test_shape_observables_do_not_depend_on_the_wall_orientation(alpha):
     scene, flat = _tilted_drop()
     assert flat["contact_angle"] == pytest.approx(60.0, abs=3.0)  # it is a 60° cap
     turned = _measure(rotated(scene, alpha))
-    for key in ("contact_angle", "contact_angle_simple", "drop_height", "base_width"):
+    for key in ("contact_angle", "contact_angle_simple", "drop_height", "base_width", "wetted_length"):
         assert turned[key] == pytest.approx(flat[key], abs=1e-9), key
 
 
