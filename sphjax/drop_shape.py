@@ -30,8 +30,8 @@ crossings does not switch.
 
 Periodic axes: positions are unwrapped around the drop's circular-mean centroid first, so a
 drop that straddles the periodic boundary is measured correctly (as long as it is narrower
-than the box); the substrate must then be invariant along the periodic axes (as the channel's
-planes are).
+than the box); the centroid is taken in [lo, hi), so a substrate that is not invariant along a
+periodic axis (a fibre in a periodic box) is measured in the box's own image.
 
 * `wall_frame` — the base point b, the normal n and the tangent t of the substrate there.
 * `drop_coordinates` — drop and ambient positions in the base frame (s, u).
@@ -85,11 +85,13 @@ def _wrap(d, domain):
 
 
 def _drop_reference(x_drop, domain):
-    """Centroid of the drop particles: circular mean on periodic axes, plain mean otherwise."""
+    """Centroid of the drop particles: circular mean on periodic axes (in [lo, hi), so that a
+    substrate that is not invariant along the axis, a fibre in a periodic box, is measured
+    in the box's own image), plain mean otherwise."""
     lo = jnp.asarray(domain.lo, dtype=x_drop.dtype)
     length = jnp.asarray(domain.length, dtype=x_drop.dtype)
     ang = 2 * jnp.pi * (x_drop - lo) / length
-    circ = lo + length * jnp.arctan2(jnp.mean(jnp.sin(ang), 0), jnp.mean(jnp.cos(ang), 0)) / (2 * jnp.pi)
+    circ = lo + length * (jnp.arctan2(jnp.mean(jnp.sin(ang), 0), jnp.mean(jnp.cos(ang), 0)) % (2 * jnp.pi)) / (2 * jnp.pi)
     return jnp.where(jnp.asarray(domain.periodic), circ, jnp.mean(x_drop, 0))
 
 

@@ -22,6 +22,7 @@ below the outline, + Δx/2). The length along the surface between the *measured*
 is asserted to 0.5 % (the polyline of projected chord points, `drop_shape.wetted_length`), the
 contact points' distance from the surface to 1e-9.
 """
+import dataclasses
 import functools
 import math
 
@@ -196,3 +197,17 @@ def test_contact_angles_are_differentiable_on_a_fibre():
     step = 1e-7 * grad / np.linalg.norm(grad)
     slope = (float(angle(x0 + step)) - float(angle(x0 - step))) / (2e-7)
     assert slope == pytest.approx(np.linalg.norm(grad), rel=1e-4)
+
+
+def test_fibre_in_a_periodic_box():
+    """A fibre in a doubly periodic box, the drop's centroid in the upper half of both axes: the
+    centroid stays in the box's own image, so the same values as in the open box (to 1e-6: the
+    circular mean differs a little from the plain one, which moves the base point that splits
+    the wetted arc's polyline)."""
+    scene, _, _ = _fibre(60.0)
+    periodic = Domain((-0.6, -0.5), (0.95, 1.25), (True, True))
+    x = np.asarray(scene.state.position)
+    assert np.all(x > periodic.lo) and np.all(x < periodic.hi)
+    got = _measure(scene.replace(model=dataclasses.replace(scene.model, domain=periodic)))
+    for key, value in _measure(scene).items():
+        np.testing.assert_allclose(got[key], value, rtol=0, atol=1e-6, err_msg=key)
