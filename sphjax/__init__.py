@@ -13,8 +13,9 @@ from . import failures, geometry, io, observables, scenes, theory
 from .derivatives import calibrate, linear_modes, sensitivity, sweep
 from .engine import Result, SimulationError, resume, simulate
 from .model import Domain, Model, Params, Particles, Scene, State
+from .scenes import scene_from_geometry
 
 __version__ = "0.1.0"
 __all__ = ["Domain", "Model", "Params", "Particles", "Scene", "State", "Result", "SimulationError",
-           "simulate", "resume", "sweep", "sensitivity", "calibrate", "linear_modes", "scenes", "observables",
+           "simulate", "resume", "scene_from_geometry", "sweep", "sensitivity", "calibrate", "linear_modes", "scenes", "observables",
            "theory", "failures", "geometry", "io", "__version__"]

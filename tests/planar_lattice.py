@@ -23,7 +23,8 @@ from sphjax.integrate import initial_state, verlet_step
 from sphjax.model import TAIT_GAMMA, Domain
 from sphjax.neighbours import NeighbourSearch, pair_geometry
 from sphjax.physics import contact_line, density, forces, surface, walls
-from sphjax.scenes.base import assemble, lattice, sigma_matrix
+from sphjax.geometry import lattice
+from sphjax.scenes.base import assemble, sigma_matrix
 
 DX = 0.05
 NX, NY = 10, 40

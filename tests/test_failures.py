@@ -22,7 +22,8 @@ from sphjax import failures, io
 from sphjax.geometry import Plane, Walls
 from sphjax.model import Domain
 from sphjax.scenes import periodic_drop, square_drop
-from sphjax.scenes.base import assemble, lattice, sigma_matrix
+from sphjax.geometry import lattice
+from sphjax.scenes.base import assemble, sigma_matrix
 
 DX = 1 / 20
 

@@ -8,7 +8,8 @@ import sphjax
 from sphjax import scenes
 from sphjax.model import Domain
 from sphjax.scenes import periodic_drop, square_drop
-from sphjax.scenes.base import assemble, lattice, sigma_matrix
+from sphjax.geometry import lattice
+from sphjax.scenes.base import assemble, sigma_matrix
 
 DX = 1 / 20
 

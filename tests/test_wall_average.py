@@ -11,7 +11,8 @@ import sphjax
 from sphjax.model import Domain
 from sphjax.neighbours import NeighbourSearch, pair_geometry
 from sphjax.physics import walls
-from sphjax.scenes.base import assemble, lattice, sigma_matrix, wall_mirror_from_distance
+from sphjax.geometry import lattice
+from sphjax.scenes.base import assemble, sigma_matrix, wall_mirror_from_distance
 from sphjax.scenes.wetting import sessile_drop
 from sphjax.engine import prepare
 

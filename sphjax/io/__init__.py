@@ -12,17 +12,20 @@ reader (`io.reader`); every public name is importable from ``sphjax.io``.
 
 File layout::
 
-    /scene        attrs: name, kwargs (JSON), model (JSON), walls (JSON: `geometry.Walls.as_dict`,
-                         null without walls), scales (JSON: `model.Scales.as_dict`), observables
-                         (JSON: the names of the shape observables), info (JSON: its JSON-able
-                         entries), stats (JSON),
+    /scene        attrs: name, kwargs (JSON), model (JSON), walls (JSON: the solid's
+                         `geometry.Shape.as_dict`, null without walls; older files hold
+                         {"planes": [...]}, which `geometry.from_dict` reads as a union of
+                         planes), scales (JSON: `model.Scales.as_dict`), observables
+                         (JSON: the names of the shape observables), info (JSON: its
+                         JSON-able entries), stats (JSON),
                          sphjax_version, jax_version, versions (JSON: python, sphjax, jax,
                          jaxlib, jax_md, numpy, h5py), platform (JSON), seed (JSON null:
                          sphjax uses no random numbers), randomness, run (JSON: the plan of
                          `simulate`), status ("running", "finished", "failed", "interrupted"),
                          failure (JSON, when failed);  datasets /scene/params/<field> and
                          /scene/state/<field>: the initial `Params` and `State`
-    /particles    every `Particles` field (phase, mass, is_wall, wall_ids, wall_mirror)
+    /particles    every `Particles` field (phase, mass, is_wall, wall_ids, wall_mirror, wall_weight;
+                  files before wall weights lack wall_weight, read back as ones)
     /history      one resizable dataset per history key, one row per record
     /snapshots/000000 ...  position, velocity, acceleration, density, pressure, phase;
                   attrs time (and step, record when written by `simulate`)

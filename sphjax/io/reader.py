@@ -10,7 +10,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..geometry import Walls
+from .. import geometry
 from ..model import Model, Params, Particles, Scales, Scene, State
 from .files import STATE_FIELDS, dataclass_from_dict, open_file
 
@@ -55,9 +55,11 @@ def read_result(path) -> dict:
                 "history": _read_group(f["history"]), "snapshots": snapshots}
 
 
-def _arrays(cls, g: h5py.Group):
-    """The dataclass of arrays ``cls`` (State, Particles, Params) from the datasets of ``g``."""
+def _arrays(cls, g: h5py.Group, defaults=None):
+    """The dataclass of arrays ``cls`` (State, Particles, Params) from the datasets of ``g``;
+    ``defaults(data)`` gives the fields that older files lack (a dict)."""
     data = _read_group(g)
+    data = {**(defaults(data) if defaults else {}), **data}
     missing = [f.name for f in dataclasses.fields(cls) if f.name not in data]
     if missing:
         raise ValueError(f"{g.file.filename}: {g.name} lacks the {cls.__name__} field(s) {missing}")
@@ -67,9 +69,18 @@ def _arrays(cls, g: h5py.Group):
     return cls(**{f.name: jnp.asarray(data[f.name]) for f in dataclasses.fields(cls)})
 
 
+def _particle_defaults(data: dict) -> dict:
+    """Files written before wall particles had weights: ``wall_weight`` ones (lattice walls)."""
+    if "wall_ids" not in data or "mass" not in data:
+        return {}
+    return {"wall_weight": np.ones(len(data["wall_ids"]), dtype=np.asarray(data["mass"]).dtype)}
+
+
 def scene_from_file(path) -> Scene:
     """The initial `Scene` of a result file, from the file alone: the State, Particles and Params
-    arrays as stored, the Model (`io.files.dataclass_from_dict`), walls (`geometry.Walls.from_dict`),
+    arrays as stored (``Particles.wall_weight`` ones in files that lack it), the Model
+    (`io.files.dataclass_from_dict`), walls (`geometry.from_dict`, which also reads the old
+    ``{"planes": [...]}``),
     scales (`Scales.from_dict`), the observables' names and the JSON-able ``info``. The builder is
     not called, so a default changed since the file was written cannot change a resumed run.
 
@@ -81,12 +92,12 @@ def scene_from_file(path) -> Scene:
             raise ValueError(f"{path} stores no scene arrays (/scene/state): it was written by an older sphjax; "
                              f"rebuild its scene with sphjax.scenes.get(name)(**kwargs) from io.read_result_meta")
         state = _arrays(State, f["scene/state"])
-        particles = _arrays(Particles, f["particles"])
+        particles = _arrays(Particles, f["particles"], _particle_defaults)
         params = _arrays(Params, f["scene/params"])
         meta = _scene_meta(f)
     walls, scales = meta.get("walls"), meta.get("scales")
     return Scene(state=state, particles=particles, params=params, model=dataclass_from_dict(Model, meta["model"]),
-                 info=meta["info"], walls=None if walls is None else Walls.from_dict(walls),
+                 info=meta["info"], walls=None if walls is None else geometry.from_dict(walls),
                  scales=None if scales is None else Scales.from_dict(scales),
                  observables=tuple(meta.get("observables", ())))
 

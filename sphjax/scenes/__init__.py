@@ -1,12 +1,14 @@
 """Scene builders: ``sphjax.scenes.<name>(*, keyword=default, ...) -> Scene``; the defaults are the
-recommended choices (shared ones in `sphjax.scenes.defaults`). Builders never run anything."""
+recommended choices (shared ones in `sphjax.scenes.defaults`). Builders never run anything.
+A scene of one's own: `scene_from_geometry` (walls as shapes, phases as regions; docs/own-scene.md)."""
 from . import defaults
+from .custom import scene_from_geometry, scene_from_particles
 from .drops import periodic_drop, square_drop
 from .hydrostatic import hydrostatic_column
 from .wetting import sessile_drop, spreading_drop, symmetric_reference
 
-__all__ = ["SCENES", "defaults", "get", "hydrostatic_column", "periodic_drop", "sessile_drop", "spreading_drop", "square_drop",
-           "symmetric_reference"]
+__all__ = ["SCENES", "defaults", "get", "hydrostatic_column", "periodic_drop", "scene_from_geometry",
+           "scene_from_particles", "sessile_drop", "spreading_drop", "square_drop", "symmetric_reference"]
 
 SCENES = {"periodic-drop": periodic_drop, "square-drop": square_drop, "sessile-drop": sessile_drop,
           "spreading-drop": spreading_drop, "hydrostatic-column": hydrostatic_column}

@@ -1,4 +1,4 @@
-"""Shared scene machinery: lattices, validation, and assembling a `Scene` with its scales."""
+"""Shared scene machinery: the hexagonal lattice, validation, and assembling a `Scene` with its scales."""
 from __future__ import annotations
 
 import difflib
@@ -57,13 +57,6 @@ def check_choice(name: str, value, allowed):
     """ValueError naming ``name`` unless ``value`` is one of ``allowed``."""
     if isinstance(value, bool) or value not in allowed:
         raise ValueError(f"{name} must be one of {tuple(allowed)}, got {value!r}")
-
-
-def lattice(lo, hi, dx: float) -> np.ndarray:
-    """Square/cubic lattice of spacing ``dx`` filling [lo, hi), points at cell centres."""
-    axes = [lo_a + dx * (np.arange(int(round((hi_a - lo_a) / dx))) + 0.5) for lo_a, hi_a in zip(lo, hi)]
-    grid = np.meshgrid(*axes, indexing="ij")
-    return np.stack([g.ravel() for g in grid], axis=-1)
 
 
 def hexagonal_spacing(dx: float) -> tuple[float, float]:
@@ -168,13 +161,15 @@ def assemble(*, name: str, kwargs: dict | None = None, position, phase, is_wall,
              dt: float | None = None, dt_factor: float = 1.0, dtype: str = defaults.DTYPE,
              kernel: str = defaults.KERNEL, contact_line: str = defaults.CONTACT_LINE, wall_mirror=None,
              no_slip: bool = defaults.NO_SLIP, info: dict | None = None, allow_unstable_dt: bool = False,
-             walls=None, observables: tuple = ()) -> Scene:
+             walls=None, wall_weight=None, observables: tuple = ()) -> Scene:
     """Build a `Scene` from particles and physical data, choosing c, p0, χ and Δt by the
     documented rules (`sphjax.scales`, `sphjax.integrate.time_step_limits`) unless given.
     ``kwargs`` are the builder's keyword values, kept in ``info["kwargs"]`` for people and files.
     ``contact_line`` and ``no_slip`` are wall options: a scene without wall particles ignores
-    them (its `Model` carries None). ``walls``: the `geometry.Walls` of the solid; the wall
+    them (its `Model` carries None). ``walls``: the solid, a `geometry.Shape`; the wall
     particles' mirror vectors ``wall_mirror`` (2 φ n, `Particles`) are taken from it unless given;
+    ``wall_weight`` ``[N_w]``: each wall particle's volume V_w = Δx^d·wall_weight in lattice cells
+    (None: ones; `geometry.wall_particles`), its mass ρ¹ V_w (a fluid particle's is ρ Δx^d);
     ``observables``: names in `observables.SHAPE_OBSERVABLES` that a run records.
 
     Validates what every scene is made of (ValueError / TypeError naming the parameter):
@@ -247,7 +242,13 @@ def assemble(*, name: str, kwargs: dict | None = None, position, phase, is_wall,
 
     ftype = jnp.float64 if dtype == "float64" else jnp.float32
     rho_of = np.where(is_wall, rho0[0], np.asarray(rho0)[np.clip(phase, 0, P - 1)])
+    n_w = int(is_wall.sum())
+    wall_weight = np.ones(n_w) if wall_weight is None else np.asarray(_as_floats("wall_weight", wall_weight))
+    if wall_weight.shape != (n_w,) or not np.all(np.isfinite(wall_weight)) or not np.all(wall_weight > 0):
+        raise ValueError(f"wall_weight must be {n_w} finite numbers > 0, one per wall particle, got shape "
+                         f"{list(wall_weight.shape)}")
     mass = rho_of * dx**dim
+    mass[is_wall] *= wall_weight  # V_w = Δx^d·wall_weight
     has_walls = bool(is_wall.any())
     model = Model(dim=dim, n_phases=P, dx=dx, h=h, domain=domain, walls=has_walls, gravity=g_mag > 0,
                   surface_tension=sigma_max > 0, contact_line=contact_line if has_walls else None,
@@ -261,8 +262,9 @@ def assemble(*, name: str, kwargs: dict | None = None, position, phase, is_wall,
     elif walls is not None and has_walls:  # 2 φ(x_w) n(x_w): the mirror points of the geometry
         x_w = jnp.asarray(position[is_wall])
         wall_mirror = np.asarray(2.0 * walls.signed_distance(x_w)[:, None] * walls.normal(x_w))
-    validation.check_wall_mirror(wall_mirror, int(is_wall.sum()), dim, model.contact_line)
-    particles = Particles.of(phase=phase, mass=jnp.asarray(mass, ftype), is_wall=is_wall, wall_mirror=wall_mirror)
+    validation.check_wall_mirror(wall_mirror, n_w, dim, model.contact_line)
+    particles = Particles.of(phase=phase, mass=jnp.asarray(mass, ftype), is_wall=is_wall, wall_mirror=wall_mirror,
+                             wall_weight=jnp.asarray(wall_weight, ftype))
     params = Params(sigma=jnp.asarray(sigma, ftype), rho0=jnp.asarray(rho0, ftype), eta=jnp.asarray(eta, ftype),
                     p0=jnp.asarray(p0, ftype), chi=jnp.asarray(chi, ftype), gravity=jnp.asarray(g, ftype),
                     dt=jnp.asarray(dt, ftype))

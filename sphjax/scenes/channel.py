@@ -17,15 +17,14 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-import jax.numpy as jnp
 import numpy as np
 
-from ..geometry import Plane, Walls
+from ..geometry import Plane, Shape
 from ..model import Domain
-from .base import (check_lattice, hexagonal_mirror_line, hexagonal_rows, hexagonal_spacing, lattice,
-                   wall_mirror_from_distance)
+from .base import check_lattice, hexagonal_mirror_line, hexagonal_rows, hexagonal_spacing
+from .custom import particles_from_geometry
 
-__all__ = ["wall_rows", "hexagonal_wall_rows", "cells", "Channel", "walled_channel"]
+__all__ = ["wall_rows", "hexagonal_wall_rows", "cells", "channel_walls", "Channel", "walled_channel"]
 
 
 def wall_rows(h_factor: float) -> int:
@@ -50,55 +49,62 @@ def cells(name: str, length: float, dx: float) -> int:
     return int(round(n))
 
 
+def channel_walls(lid_y: float) -> Shape:
+    """The channel's solid: the floor below y = 0 and the lid above y = lid_y, a union of two planes."""
+    return Plane((0.0, 0.0), (0.0, 1.0)) | Plane((0.0, lid_y), (0.0, -1.0))
+
+
 class Channel(NamedTuple):
     """The particles and geometry of a walled channel (`walled_channel`)."""
 
     fluid: np.ndarray  # [Nf, 2] fluid lattice
     walls: np.ndarray  # [Nw, 2] wall particles, bottom rows then top rows
+    wall_weight: np.ndarray  # [Nw] V_w/Δx² (ones: the walls are on the fluid's lattice)
     domain: Domain
     rows: int  # wall rows per wall, ceil(3h/dx) (hexagonal: `hexagonal_wall_rows`)
     lid_y: float  # the top wall's surface, ny·dx (hexagonal: ny·s)
-    wall_mirror: np.ndarray  # [Nw, 2] 2 d_w n_w of each wall particle (`Particles.wall_mirror`)
     width: float  # the periodic width, nx·dx (hexagonal: nx·a)
     centre_x: float  # the lattice's vertical mirror line nearest width/2 (square: width/2), where drops are centred
-
-    @property
-    def surfaces(self) -> Walls:
-        """The floor y = 0 and the lid y = lid_y as `geometry.Walls`."""
-        return Walls((Plane((0.0, 0.0), (0.0, 1.0)), Plane((0.0, self.lid_y), (0.0, -1.0))))
+    surfaces: Shape  # the solid, `channel_walls(lid_y)`
 
 
 def walled_channel(box_width: float, box_height: float, dx: float, h_factor: float,
                    lattice_name: str = "square") -> Channel:
-    """Fluid lattice, wall particles (bottom and top), `Domain` and wall mirror offsets of a walled channel.
+    """Fluid lattice, wall particles (bottom and top), `Domain` and solid of a walled channel.
 
-    The mirror offset of a wall particle is the vector to its image in the surface of its own wall,
-    y = 0 below the fluid and y = lid_y above (`wall_mirror_from_distance` with the channel's solid,
-    φ = max(−y, y − lid_y)).
+    Square lattice: `custom.particles_from_geometry` of the box [0, nx·dx) × [0, ny·dx), periodic
+    in x, and the solid `channel_walls` (the walls are then the lattice rows of the two slabs,
+    floor then lid, as `geometry.wall_particles` lays out an axis-aligned plane). Hexagonal
+    lattice: the fluid is not the square lattice, so the fluid and wall rows are laid out here
+    (`base.hexagonal_rows`) and a scene is made of them by `custom.scene_from_particles`.
     """
     check_lattice("walled_channel", lattice_name)
     if lattice_name == "hexagonal":
         return _hexagonal_channel(box_width, box_height, dx, h_factor)
     nx = cells("box_width", box_width, dx)
     ny = cells("box_height", box_height, dx)
-    rows = wall_rows(h_factor)
     _check_size(box_width, box_height, nx * dx, ny, dx, h_factor)
     lid_y = ny * dx
-    fluid = lattice((0.0, 0.0), (nx * dx, lid_y), dx)
-    bottom = lattice((0.0, -rows * dx), (nx * dx, 0.0), dx)
-    top = lattice((0.0, lid_y), (nx * dx, lid_y + rows * dx), dx)
-    return _channel(fluid, np.concatenate([bottom, top]), nx * dx, lid_y, rows, rows * dx, h_factor * dx,
-                    nx * dx / 2)
+    surfaces = channel_walls(lid_y)
+    parts = particles_from_geometry(box=((0.0, 0.0), (nx * dx, lid_y)), dx=dx, periodic=(True, False),
+                                    walls=surfaces, h_factor=h_factor)
+    return Channel(parts.fluid, parts.wall, parts.wall_weight, parts.domain, wall_rows(h_factor), lid_y, nx * dx,
+                   nx * dx / 2, surfaces)
 
 
 def _hexagonal_channel(box_width: float, box_height: float, dx: float, h_factor: float) -> Channel:
+    """The hexagonal channel: ``rows`` wall rows s apart below y = 0 and above ny·s, the `Domain`
+    reaching 3h beyond them (as `custom.particles_from_geometry`'s)."""
     a, s = hexagonal_spacing(dx)
     nx, ny = max(1, round(box_width / a)), max(1, round(box_height / s))
     rows = hexagonal_wall_rows(h_factor, dx)
     _check_size(box_width, box_height, nx * a, ny, dx, h_factor)
     fluid = hexagonal_rows(nx, range(ny), dx)
     walls = hexagonal_rows(nx, [*range(-rows, 0), *range(ny, ny + rows)], dx)
-    return _channel(fluid, walls, nx * a, ny * s, rows, rows * s, h_factor * dx, hexagonal_mirror_line(nx * a / 2, dx))
+    width, lid_y, depth, margin = nx * a, ny * s, rows * s, 3.0 * (h_factor * dx)
+    domain = Domain((0.0, -depth - margin), (width, lid_y + depth + margin), (True, False))
+    return Channel(fluid, walls, np.ones(len(walls)), domain, rows, lid_y, width,
+                   hexagonal_mirror_line(width / 2, dx), channel_walls(lid_y))
 
 
 def _check_size(box_width: float, box_height: float, width: float, ny: int, dx: float, h_factor: float):
@@ -108,11 +114,3 @@ def _check_size(box_width: float, box_height: float, width: float, ny: int, dx: 
                          f"(6 h + dx = {(6 * h_factor + 1) * dx:.4g})")
     if ny < 2:
         raise ValueError(f"box_height={box_height} must hold at least 2 rows of particles at dx={dx}, got {ny}")
-
-
-def _channel(fluid, walls, width: float, lid_y: float, rows: int, depth: float, h: float, centre_x: float) -> Channel:
-    """The `Channel` of ``fluid`` and ``walls`` (bottom then top, ``rows`` each, ``depth`` deep)."""
-    margin = 3.0 * h
-    domain = Domain((0.0, -depth - margin), (width, lid_y + depth + margin), (True, False))
-    mirror = wall_mirror_from_distance(walls, lambda x: jnp.maximum(-x[1], x[1] - lid_y))
-    return Channel(fluid, walls, domain, rows, lid_y, mirror, width, centre_x)

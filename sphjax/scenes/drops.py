@@ -5,10 +5,11 @@ import math
 
 import numpy as np
 
+from ..geometry import lattice
 from ..model import Domain
 from . import defaults as D
 from .base import (assemble, check_dtype, check_lattice, hexagonal_mirror_line, hexagonal_rows, hexagonal_spacing,
-                   lattice, parameters, require_positive, require_range, scene_builder, sigma_matrix)
+                   parameters, require_positive, require_range, scene_builder, sigma_matrix)
 
 
 def _check_common(name: str, kw: dict):

@@ -10,8 +10,9 @@ from scipy import optimize
 
 from ..model import CONTACT_LINE_TREATMENTS
 from . import defaults as D
-from .base import assemble, check_choice, check_dtype, require_positive, scene_builder, sigma_matrix
+from .base import check_choice, check_dtype, require_positive, scene_builder
 from .channel import walled_channel
+from .custom import scene_from_particles
 
 __all__ = ["hydrostatic_column"]
 
@@ -87,18 +88,14 @@ def hydrostatic_column(*, depth=1.0, box_width=0.5, g=1.0, rho=D.DENSITY, eta=D.
     dx, depth = kw["dx"], kw["depth"]
     channel = walled_channel(kw["box_width"], depth, dx, kw["h_factor"])
     n_rows = round(channel.lid_y / dx)
-    position = np.concatenate([channel.fluid, channel.walls])
     n_f = len(channel.fluid)
-    is_wall = np.arange(len(position)) >= n_f
-    phase = np.where(is_wall, 1, 0)
-    scene = assemble(
-        name="hydrostatic_column", kwargs=kw, position=position, phase=phase, is_wall=is_wall,
-        domain=channel.domain,
-        dx=dx, h_factor=kw["h_factor"], rho0=[kw["rho"]], eta=[kw["eta"]], sigma=sigma_matrix(1, True),
+    scene = scene_from_particles(
+        fluid=channel.fluid, wall=channel.walls, wall_weight=channel.wall_weight, domain=channel.domain,
+        walls=channel.surfaces, dx=dx, h_factor=kw["h_factor"], sigma={}, density=[kw["rho"]], viscosity=[kw["eta"]],
         gravity=(0.0, -g), length=depth, height=depth, delta=kw["delta"], chi_factor=kw["chi_factor"],
         chi=kw["chi"], sound_speed=kw["sound_speed"], dt=kw["dt"], dt_factor=kw["dt_factor"], dtype=kw["dtype"],
         kernel=kernel, contact_line=contact_line, no_slip=no_slip, allow_unstable_dt=allow_unstable_dt,
-        wall_mirror=channel.wall_mirror, walls=channel.surfaces)
+        name="hydrostatic_column", kwargs=kw)
     rho0, p0, chi = kw["rho"], float(scene.params.p0), float(scene.params.chi)
     gamma = scene.model.gamma
     y_rows, rho_rows, rho_b, rho_t = _hydrostatic_profile(n_rows, dx, rho0, p0, g, gamma)
@@ -114,7 +111,7 @@ def hydrostatic_column(*, depth=1.0, box_width=0.5, g=1.0, rho=D.DENSITY, eta=D.
     if kw["start"] == "uniform":
         return scene
     row = np.floor(channel.fluid[:, 1] / dx).astype(int)
-    pos = position.copy()
+    pos = np.concatenate([channel.fluid, channel.walls])
     pos[:n_f, 1] = y_rows[row]
     # Walls stay on the lattice; the density sum counts them as compressed like the fluid they
     # touch (`physics.density.wall_compression`, from their pressure), so start them at the

@@ -8,6 +8,7 @@ carries σ²ʷ against the ambient; a flat, uniform wall tension exerts no tange
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -15,9 +16,9 @@ import numpy as np
 from .. import theory
 from ..model import CONTACT_LINE_TREATMENTS
 from . import defaults as D
-from .base import (assemble, check_choice, check_dtype, check_lattice, parameters, require_positive, scene_builder,
-                   sigma_matrix)
+from .base import check_choice, check_dtype, check_lattice, parameters, require_positive, scene_builder
 from .channel import Channel, walled_channel
+from .custom import scene_from_particles
 from .drops import SQUARE_DROP_DEFAULTS, patch_drop, periodic_drop
 
 __all__ = ["sessile_drop", "spreading_drop", "symmetric_reference", "START_SHAPES"]
@@ -63,22 +64,20 @@ def _common_checks(builder: str, kw: dict):
     return _validate_sigmas(builder, kw["sigma_12"], kw["sigma_1w"], kw["sigma_2w"])
 
 
-def _assemble_drop(name: str, kw: dict, channel: Channel, in_drop, *, gravity, length: float, height: float,
+def _assemble_drop(name: str, kw: dict, channel: Channel, drop, *, gravity, length: float, height: float,
                    info: dict):
-    position = np.concatenate([channel.fluid, channel.walls])
-    n_f = len(channel.fluid)
-    phase = np.concatenate([np.where(in_drop, 0, 1), np.full(len(channel.walls), 2)])
-    is_wall = np.arange(len(position)) >= n_f
-    sigma = sigma_matrix(2, True, sigma_12=kw["sigma_12"], sigma_1w=kw["sigma_1w"], sigma_2w=kw["sigma_2w"])
-    return assemble(
-        name=name, kwargs=kw, position=position, phase=phase, is_wall=is_wall, domain=channel.domain,
-        dx=kw["dx"], h_factor=kw["h_factor"], rho0=[kw["rho_drop"], kw["rho_ambient"]],
-        eta=[kw["eta_drop"], kw["eta_ambient"]], sigma=sigma, gravity=gravity, length=length,
-        height=height, delta=kw["delta"], chi_factor=kw["chi_factor"], chi=kw["chi"],
+    """The drop scene of the builder keywords ``kw``: the region ``drop`` (points -> bool) of
+    phase 1 in ``channel`` (`custom.scene_from_particles`, the lower half of `scene_from_geometry`:
+    the length scale depends on the drop's lattice area, so the channel's particles come first)."""
+    return scene_from_particles(
+        fluid=channel.fluid, wall=channel.walls, wall_weight=channel.wall_weight, domain=channel.domain,
+        walls=channel.surfaces, phases=(drop,), dx=kw["dx"], h_factor=kw["h_factor"],
+        sigma={"sigma_12": kw["sigma_12"], "sigma_1w": kw["sigma_1w"], "sigma_2w": kw["sigma_2w"]},
+        density=[kw["rho_drop"], kw["rho_ambient"]], viscosity=[kw["eta_drop"], kw["eta_ambient"]],
+        gravity=gravity, length=length, height=height, delta=kw["delta"], chi_factor=kw["chi_factor"], chi=kw["chi"],
         sound_speed=kw["sound_speed"], dt=kw["dt"], dt_factor=kw["dt_factor"], dtype=kw["dtype"],
-        kernel=kw["kernel"], contact_line=kw["contact_line"], wall_mirror=channel.wall_mirror,
-        walls=channel.surfaces, no_slip=kw["no_slip"], allow_unstable_dt=kw["allow_unstable_dt"], info=info,
-        observables=DROP_OBSERVABLES)
+        kernel=kw["kernel"], contact_line=kw["contact_line"], no_slip=kw["no_slip"],
+        allow_unstable_dt=kw["allow_unstable_dt"], name=name, kwargs=kw, info=info, observables=DROP_OBSERVABLES)
 
 
 # ----------------------------------------------------------------------------- sessile drop
@@ -90,12 +89,12 @@ def _rectangle_mask(fluid, dx: float, centre_x: float, width: float, height: flo
     ``n_cols = round(width/dx)`` whole columns; the target number of particles is
     ``round(width·height/dx²)``: ``n // n_cols`` full rows and, if the height is not a whole
     number of spacings, the remaining particles centred in one more row (so that the "tall" and
-    "flat" starts keep the rectangle's area exactly). Returns (mask, actual centre x).
+    "flat" starts keep the rectangle's area exactly). Returns the mask; the block's centre is
+    `_rectangle_centre`.
     """
-    n_cols = max(1, int(round(width / dx)))
+    n_cols, col0 = _rectangle_columns(dx, centre_x, width)
     n_target = max(1, int(round(width * height / dx**2)))
     full, rest = divmod(n_target, n_cols)
-    col0 = int(math.floor(centre_x / dx - n_cols / 2 + 0.5))
     col = np.floor(fluid[:, 0] / dx).astype(int)
     row = np.floor(fluid[:, 1] / dx).astype(int)
     in_cols = (col >= col0) & (col < col0 + n_cols)
@@ -103,14 +102,26 @@ def _rectangle_mask(fluid, dx: float, centre_x: float, width: float, height: flo
     if rest:
         start = col0 + (n_cols - rest) // 2
         mask |= (row == full) & (col >= start) & (col < start + rest)
-    return mask, (col0 + n_cols / 2) * dx
+    return mask
+
+
+def _rectangle_columns(dx: float, centre_x: float, width: float) -> tuple[int, int]:
+    """(n_cols, col0): the `_rectangle_mask` block's whole columns and its first column's index."""
+    n_cols = max(1, int(round(width / dx)))
+    return n_cols, int(math.floor(centre_x / dx - n_cols / 2 + 0.5))
+
+
+def _rectangle_centre(dx: float, centre_x: float, width: float) -> float:
+    """The x of the `_rectangle_mask` block's middle, (col0 + n_cols/2) Δx."""
+    n_cols, col0 = _rectangle_columns(dx, centre_x, width)
+    return (col0 + n_cols / 2) * dx
 
 
 def _block_mask(fluid, dx: float, centre_x: float, width: float, height: float):
     """`_rectangle_mask` on the hexagonal lattice: the particles with |x − centre_x| < width/2 and
     y < height, as symmetric as the rectangle when ``centre_x`` is a mirror line of the lattice
-    (`Channel.centre_x`). Returns (mask, centre_x)."""
-    return (np.abs(fluid[:, 0] - centre_x) < width / 2) & (fluid[:, 1] < height), centre_x
+    (`Channel.centre_x`), which is then the block's centre."""
+    return (np.abs(fluid[:, 0] - centre_x) < width / 2) & (fluid[:, 1] < height)
 
 
 def _cap_mask(fluid, centre_x: float, cap: dict):
@@ -177,12 +188,15 @@ def sessile_drop(*, width=1.0, height=0.5, start="rectangle", box_width=2.0, box
         raise ValueError(f"sessile_drop: the {start} start ({w:.4g} × {hgt:.4g}) must be at least dx={dx} in each direction")
 
     channel = walled_channel(box_width, box_height, dx, kw["h_factor"], kw["lattice"])
+    centre_x = channel.centre_x
     if start == "cap":
-        in_drop, centre_x = _cap_mask(channel.fluid, channel.centre_x, cap0), channel.centre_x
+        drop = functools.partial(_cap_mask, centre_x=centre_x, cap=cap0)
+    elif kw["lattice"] == "square":
+        drop = functools.partial(_rectangle_mask, dx=dx, centre_x=centre_x, width=w, height=hgt)
+        centre_x = _rectangle_centre(dx, centre_x, w)
     else:
-        mask = _rectangle_mask if kw["lattice"] == "square" else _block_mask
-        in_drop, centre_x = mask(channel.fluid, dx, channel.centre_x, w, hgt)
-    n_drop = int(in_drop.sum())
+        drop = functools.partial(_block_mask, dx=dx, centre_x=centre_x, width=w, height=hgt)
+    n_drop = int(drop(channel.fluid).sum())
     area = n_drop * dx**2
     cap = theory.circular_cap(area, young)
     if cap["max_width"] > box_width - 2 * cutoff or cap["height"] > box_height - cutoff:
@@ -191,7 +205,7 @@ def sessile_drop(*, width=1.0, height=0.5, start="rectangle", box_width=2.0, box
                          f"with a kernel cutoff to spare")
     info = {"area": area, "n_drop": n_drop, "young_angle": young, "theory": cap, "centre_x": centre_x, "t_end": 7.0,
             "wall_rows": channel.rows, "start": start, "start_size": (w, hgt)}
-    return _assemble_drop("sessile_drop", kw, channel, in_drop, gravity=(0.0, 0.0), length=cap["R"], height=0.0,
+    return _assemble_drop("sessile_drop", kw, channel, drop, gravity=(0.0, 0.0), length=cap["R"], height=0.0,
                           info=info)
 
 
@@ -285,8 +299,8 @@ def spreading_drop(*, radius=1.0, eotvos=1.0, box_width=8.0, box_height=2.0, sig
 
     channel = walled_channel(box_width, box_height, dx, kw["h_factor"], kw["lattice"])
     centre_x = channel.centre_x
-    in_drop = (channel.fluid[:, 0] - centre_x) ** 2 + channel.fluid[:, 1] ** 2 < radius**2
-    n_drop = int(in_drop.sum())
+    drop = functools.partial(_cap_mask, centre_x=centre_x, cap={"centre_height": 0.0, "R": radius})
+    n_drop = int(drop(channel.fluid).sum())
     area = n_drop * dx**2
     if eotvos > 0:
         ref = theory.sessile_drop_2d(eotvos, young, radius)
@@ -298,5 +312,5 @@ def spreading_drop(*, radius=1.0, eotvos=1.0, box_width=8.0, box_height=2.0, sig
             "radius_discrete": math.sqrt(2 * area / math.pi), "eotvos": eotvos, "g": g,
             "young_angle": young, "theory": ref, "e0": theory.cap_height_small_eotvos(radius, young),
             "centre_x": centre_x, "t_end": 10.0, "wall_rows": channel.rows}
-    return _assemble_drop("spreading_drop", kw, channel, in_drop, gravity=(0.0, -g), length=radius,
+    return _assemble_drop("spreading_drop", kw, channel, drop, gravity=(0.0, -g), length=radius,
                           height=box_height, info=info)
