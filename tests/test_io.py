@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import sphjax
-from sphjax import io, plotting, scenes
+from sphjax import geometry, io, plotting, scenes
 from sphjax.io.files import dataclass_from_dict, to_json
 from sphjax.model import Model
 from sphjax.scenes import periodic_drop, sessile_drop, square_drop
@@ -78,8 +78,36 @@ def test_scene_from_file_of_a_wall_scene(tmp_path):
     io.ResultWriter(tmp_path / "sessile.h5", original).close()
     scene = io.scene_from_file(tmp_path / "sessile.h5")
     _assert_same_scene(scene, original)
-    assert len(scene.walls.planes) == 2 and scene.observables == ("contact_angle", "drop_height", "base_width")
+    assert len(geometry.components(scene.walls)) == 2
+    assert scene.observables == ("contact_angle", "drop_height", "base_width")
     assert scene.info["young_angle"] == pytest.approx(original.info["young_angle"])
+
+
+def test_scene_from_file_of_a_disc_wall(tmp_path):
+    """A fibre (Disc) with ring walls of weights ≠ 1 reads back as the same Disc and weights."""
+    original = scenes.scene_from_geometry(box=((0.0, 0.0), (1.5, 1.5)), dx=1 / 20, periodic=(True, True),
+                                          walls=geometry.Disc((0.75, 0.75), 0.25),
+                                          phases=(geometry.Disc((0.75, 1.0), 0.25),),
+                                          sigma={"sigma_12": 1.0, "sigma_1w": 0.5, "sigma_2w": 1.0})
+    io.ResultWriter(tmp_path / "fibre.h5", original).close()
+    scene = io.scene_from_file(tmp_path / "fibre.h5")
+    _assert_same_scene(scene, original)
+    assert isinstance(scene.walls, geometry.Disc) and np.ptp(np.asarray(scene.particles.wall_weight)) > 0
+
+
+def test_scene_from_file_of_a_file_with_the_former_walls(tmp_path):
+    """A file written before shapes and wall weights: walls {"planes": [...]}, no
+    /particles/wall_weight. It reads back as the union of its planes, weights ones."""
+    original = sessile_drop(dx=1 / 20)
+    path = tmp_path / "former.h5"
+    io.ResultWriter(path, original).close()
+    planes = [{"point": list(p.point), "normal": list(p.normal)} for p in geometry.components(original.walls)]
+    with h5py.File(path, "a") as f:
+        f["scene"].attrs["walls"] = json.dumps({"planes": planes})
+        del f["particles/wall_weight"]
+    scene = io.scene_from_file(path)
+    _assert_same_scene(scene, original)
+    assert np.asarray(scene.particles.wall_weight).dtype == np.asarray(original.particles.mass).dtype
 
 
 def test_scene_from_file_refuses_files_without_the_scene(result, tmp_path):
