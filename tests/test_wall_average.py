@@ -26,7 +26,7 @@ def test_channel_mirror_points_are_the_wall_particles_reflected_in_their_wall():
     s = sessile_drop(dx=1 / 20)
     x = np.asarray(s.state.position)[np.asarray(s.particles.wall_ids)]
     image = x + np.asarray(s.particles.wall_mirror)
-    lid = s.walls.planes[1].point[1]
+    lid = sphjax.geometry.components(s.walls)[1].point[1]
     below = x[:, 1] < 0
     assert np.allclose(image[:, 0], x[:, 0])
     assert np.allclose(image[below, 1], -x[below, 1])  # reflected in y = 0
