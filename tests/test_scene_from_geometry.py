@@ -152,6 +152,7 @@ GOOD = dict(box=((0.0, 0.0), (1.0, 1.0)), dx=DX, periodic=(True, True), phases=(
     (dict(periodic=(True,)), "periodic must be 2 bools"),
     (dict(dx=0.03), r"box: the periodic axis 0 .* whole number .* dx=0.03"),
     (dict(dx=-0.1), "dx must be > 0"),
+    (dict(box=((0.0, 0.0), (0.3, 1.0))), r"box: the periodic axis 0 .* must exceed two kernel cutoffs plus dx"),
     (dict(phases=Disc((0.5, 0.5), 0.25)), "phases must be a tuple"),
     (dict(phases=("disc",)), r"phases\[0\] must be a geometry.Shape or a function"),
     (dict(phases=(lambda x: x[:, 0],)), r"phases\[0\] must map points \[N, d\] to bool \[N\]"),

@@ -58,13 +58,17 @@ def _periodic(periodic, dim: int) -> tuple[bool, ...]:
     return tuple(bool(p) for p in periodic)
 
 
-def _check_periodic_cells(lo, hi, periodic, dx: float):
-    """ValueError unless each periodic axis of the box is a whole number of spacings dx."""
-    for a, (l, h, p) in enumerate(zip(lo, hi, periodic)):
-        n = (h - l) / dx
+def _check_periodic_axes(lo, hi, periodic, dx: float, h: float):
+    """ValueError unless each periodic axis of the box is a whole number of spacings dx and longer
+    than two kernel cutoffs plus dx (the minimum image of the neighbour search)."""
+    for a, (l, u, p) in enumerate(zip(lo, hi, periodic)):
+        n = (u - l) / dx
         if p and abs(n - round(n)) > 1e-6 * max(1.0, n):
-            raise ValueError(f"box: the periodic axis {a} (length {h - l:.6g}) must be a whole number of particle "
+            raise ValueError(f"box: the periodic axis {a} (length {u - l:.6g}) must be a whole number of particle "
                              f"spacings dx={dx} (got length/dx = {n:.6g})")
+        if p and u - l <= 6.0 * h + dx:
+            raise ValueError(f"box: the periodic axis {a} (length {u - l:.6g}) must exceed two kernel cutoffs plus dx "
+                             f"(6 h + dx = {6.0 * h + dx:.4g})")
 
 
 def _check_shape(name: str, shape, dim: int):
@@ -98,11 +102,14 @@ def _near_walls(fluid: np.ndarray, wall: np.ndarray, domain: Domain, reach: floa
     from scipy.spatial import cKDTree
     if not len(wall) or not len(fluid):
         return np.zeros(len(fluid), bool)
-    lo, hi = np.asarray(domain.lo), np.asarray(domain.hi)
+    lo, hi, periodic = np.asarray(domain.lo), np.asarray(domain.hi), np.asarray(domain.periodic)
     length = hi - lo
-    box = np.where(np.asarray(domain.periodic), length, 2.0 * length + 10.0 * reach)
-    tree = cKDTree(np.minimum(wall - lo, np.nextafter(box, 0)), boxsize=box)
-    dist, _ = tree.query(np.minimum(fluid - lo, np.nextafter(box, 0)), k=1, distance_upper_bound=2.0 * reach)
+    box = np.where(periodic, length, 2.0 * length + 10.0 * reach)
+
+    def local(x):  # in [0, box) on every axis, wrapped on the periodic ones
+        return np.minimum(np.where(periodic, np.mod(x - lo, box), x - lo), np.nextafter(box, 0))
+
+    dist, _ = cKDTree(local(wall), boxsize=box).query(local(fluid), k=1, distance_upper_bound=2.0 * reach)
     return dist <= reach
 
 
@@ -121,10 +128,10 @@ def particles_from_geometry(*, box, dx: float, periodic=None, walls=None, h_fact
     dim = len(lo)
     periodic = _periodic(periodic, dim)
     require_positive(dx=dx, h_factor=h_factor)
-    _check_periodic_cells(lo, hi, periodic, dx)
+    h = h_factor * dx
+    _check_periodic_axes(lo, hi, periodic, dx, h)
     if walls is not None:
         _check_shape("walls", walls, dim)
-    h = h_factor * dx
     fluid = geometry.lattice(lo, hi, dx)
     if walls is None:
         wall, weight = np.zeros((0, dim)), np.zeros(0)
@@ -138,11 +145,19 @@ def particles_from_geometry(*, box, dx: float, periodic=None, walls=None, h_fact
     return GeometryParticles(fluid, wall, weight, domain)
 
 
+def _n_phases(phases) -> int:
+    """P = len(phases) + 1; TypeError unless ``phases`` is a tuple (or list) of regions."""
+    if not isinstance(phases, (tuple, list)):
+        raise TypeError(f"phases must be a tuple of regions (geometry.Shape or function points -> bool), got {phases!r}")
+    for k, region in enumerate(phases):
+        if not (isinstance(region, geometry.Shape) or callable(region)):
+            raise TypeError(f"phases[{k}] must be a geometry.Shape or a function points[N, d] -> bool[N], got {region!r}")
+    return len(phases) + 1
+
+
 def _phase_of(fluid: np.ndarray, phases, dx: float) -> np.ndarray:
     """int ``[N_f]``: the index k of the first region of ``phases`` that holds each point, else
     len(phases) (the last phase). ValueError naming ``phases[k]`` for a region with no particle."""
-    if isinstance(phases, (geometry.Shape, str)) or not isinstance(phases, (tuple, list)):
-        raise TypeError(f"phases must be a tuple of regions (geometry.Shape or function points -> bool), got {phases!r}")
     phase = np.full(len(fluid), len(phases), dtype=np.int32)
     free = np.ones(len(fluid), bool)
     for k, region in enumerate(phases):
@@ -150,13 +165,11 @@ def _phase_of(fluid: np.ndarray, phases, dx: float) -> np.ndarray:
             if region.dim != fluid.shape[1]:
                 raise ValueError(f"phases[{k}] is a {region.dim}-D shape but the box is {fluid.shape[1]}-D")
             inside = np.asarray(region.signed_distance(fluid)) > 0
-        elif callable(region):
+        else:
             inside = np.asarray(region(fluid))
             if inside.shape != (len(fluid),) or inside.dtype != bool:
                 raise ValueError(f"phases[{k}] must map points [N, d] to bool [N]; got {inside.dtype} of shape "
                                  f"{list(inside.shape)} for N = {len(fluid)}")
-        else:
-            raise TypeError(f"phases[{k}] must be a geometry.Shape or a function points[N, d] -> bool[N], got {region!r}")
         mine = inside & free
         if not mine.any():
             raise ValueError(f"phases[{k}] (phase {k + 1}) holds no fluid particle at dx={dx}: make the region larger "
@@ -195,7 +208,7 @@ def _sigma(sigma, n_phases: int, has_walls: bool) -> np.ndarray:
             sigma_indices(str(key), n_phases)
         except ValueError as err:
             raise ValueError(f"sigma: {err} (phases 1..{n_phases} and 'w', e.g. sigma_12, sigma_1w)") from None
-        if key.endswith("w") and not has_walls:
+        if "w" in str(key)[6:] and not has_walls:
             raise ValueError(f"sigma: {key} is a wall tension but the scene has no walls")
         require_range(key, value, lo=0.0)
     return sigma_matrix(n_phases, has_walls, **{k: float(v) for k, v in sigma.items()})
@@ -232,7 +245,7 @@ def scene_from_particles(*, fluid, domain: Domain, dx: float, wall=None, wall_we
         raise ValueError("wall particles need walls, the geometry.Shape of their solid (for their mirror vectors)")
     if not len(fluid):
         raise ValueError(f"the scene has no fluid particle: the walls fill the box at dx={dx}")
-    n_phases = len(phases) + 1 if isinstance(phases, (tuple, list)) else 1
+    n_phases = _n_phases(phases)
     density = _per_phase("density", density, n_phases, D.DENSITY)
     viscosity = _per_phase("viscosity", viscosity, n_phases, D.VISCOSITY)
     sigma = _sigma(sigma, n_phases, len(wall) > 0)
@@ -304,6 +317,10 @@ def scene_from_geometry(*, box, dx, periodic=None, walls=None, phases=(), sigma=
     ValueError / TypeError naming the parameter and what it allows.
     """
     kwargs = {k: _description(v) for k, v in locals().items() if k not in ("name", "info")}
+    n_phases = _n_phases(phases)  # the phases' physics first, before any particle is placed
+    _per_phase("density", density, n_phases, D.DENSITY)
+    _per_phase("viscosity", viscosity, n_phases, D.VISCOSITY)
+    _sigma(sigma, n_phases, walls is not None)
     parts = particles_from_geometry(box=box, dx=dx, periodic=periodic, walls=walls, h_factor=h_factor)
     if walls is not None and not len(parts.wall):
         raise ValueError(f"walls: no solid within reach of the fluid in box={box} (3h = {3 * h_factor * dx:.4g})")
