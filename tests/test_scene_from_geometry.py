@@ -14,6 +14,7 @@ import sphjax
 from sphjax import scenes
 from sphjax.geometry import Disc, Plane
 from sphjax.scenes import hydrostatic_column, scene_from_geometry, sessile_drop
+from sphjax.scenes.base import hexagonal_spacing
 from sphjax.scenes.channel import channel_walls
 from sphjax.scenes.wetting import _rectangle_mask
 
@@ -61,6 +62,18 @@ def test_channel_particles_are_the_explicit_lattice():
     h = hf * DX
     assert scene.model.domain.lo == (0.0, -rows * DX - 3 * h) and scene.model.domain.periodic == (True, False)
     assert scene.model.domain.hi == (nx * DX, lid + rows * DX + 3 * h)
+
+
+def test_hexagonal_channel_mirror_vectors_are_twice_the_depth():
+    """The hexagonal channel (its own particles, `scene_from_particles`): each wall particle's
+    mirror vector is (0, 2 d_w) into the fluid, d_w its depth below its own wall's surface."""
+    scene = sessile_drop(dx=DX, lattice="hexagonal")
+    lid = sphjax.geometry.components(scene.walls)[1].point[1]
+    y = np.asarray(scene.state.position)[np.asarray(scene.particles.wall_ids), 1]
+    mirror = np.stack([np.zeros(len(y)), np.where(y < 0, 2 * -y, -2 * (y - lid))], axis=-1)
+    np.testing.assert_array_equal(np.asarray(scene.particles.wall_mirror), mirror)
+    _, row = hexagonal_spacing(DX)
+    assert set(np.round(-y[y < 0] / row - 0.5, 9)) == {0.0, 1.0, 2.0}  # rows s/2, 3s/2, 5s/2 deep
 
 
 def test_sessile_drop_is_a_scene_from_geometry():
