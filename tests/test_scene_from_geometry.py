@@ -140,10 +140,11 @@ def test_disc_wall_masses_are_density_times_wall_volume(fibre_scene):
 
 
 def test_a_pipe_reaches_out_of_the_box():
-    """Fluid inside a pipe (~Disc, R = 0.4) in the closed box [0, 1)²: the fluid is the disc,
-    π R² to within a quarter cell per unit perimeter; the wall rings lie outside r = R and beyond
-    the box, and the Domain holds them with a margin of 3h."""
-    scene = scene_from_geometry(box=((0.0, 0.0), (1.0, 1.0)), dx=DX, walls=~Disc((0.5, 0.5), 0.4))
+    """One fluid under gravity inside a pipe (~Disc, R = 0.4) in the closed box [0, 1)²: the fluid
+    is the disc, π R² to within a quarter cell per unit perimeter; the wall rings lie outside
+    r = R and beyond the box, and the Domain holds them with a margin of 3h."""
+    scene = scene_from_geometry(box=((0.0, 0.0), (1.0, 1.0)), dx=DX, walls=~Disc((0.5, 0.5), 0.4),
+                                gravity=(0.0, -1.0), height=0.8)
     x, is_wall = np.asarray(scene.state.position), np.asarray(scene.particles.is_wall)
     r = np.linalg.norm(x - 0.5, axis=1)
     assert abs(np.sum(~is_wall) * DX**2 - math.pi * 0.4**2) < 0.25 * 2 * math.pi * 0.4 * DX
@@ -184,6 +185,7 @@ GOOD = dict(box=((0.0, 0.0), (1.0, 1.0)), dx=DX, periodic=(True, True), phases=(
     (dict(walls=Plane((0.0, 2.0), (0.0, 1.0)), phases=()), "no fluid particle: the walls fill the box"),
     (dict(h_factor=0.0), "h_factor must be > 0"),
     (dict(kernel="gauss"), "kernel must be one of"),
+    (dict(phases=()), "nothing sets the sound speed"),
 ])
 def test_bad_input_names_the_parameter(change, match):
     with pytest.raises((ValueError, TypeError), match=match):

@@ -225,6 +225,9 @@ def assemble(*, name: str, kwargs: dict | None = None, position, phase, is_wall,
     speeds = scales.sound_speeds(rho0, eta, sigma_max, h, length, u_max, g_mag, height, delta)
     if sound_speed is not None:
         speeds = [sound_speed] * P
+    elif not max(speeds) > 0:
+        raise ValueError(f"{name}: nothing sets the sound speed (no surface tension, no gravity, u_max = 0): "
+                         f"pass sound_speed, u_max, a surface tension or gravity")
     p0 = scales.reference_pressure(rho0, speeds)
     if chi is None:
         chi = scales.background_pressure(sigma_max, dx, length, max(rho0), g_mag, height, h_factor, chi_factor)

@@ -322,7 +322,7 @@ def scene_from_geometry(*, box, dx, periodic=None, walls=None, phases=(), sigma=
     _per_phase("viscosity", viscosity, n_phases, D.VISCOSITY)
     _sigma(sigma, n_phases, walls is not None)
     parts = particles_from_geometry(box=box, dx=dx, periodic=periodic, walls=walls, h_factor=h_factor)
-    if walls is not None and not len(parts.wall):
+    if walls is not None and len(parts.fluid) and not len(parts.wall):
         raise ValueError(f"walls: no solid within reach of the fluid in box={box} (3h = {3 * h_factor * dx:.4g})")
     return scene_from_particles(
         fluid=parts.fluid, domain=parts.domain, dx=dx, wall=parts.wall, wall_weight=parts.wall_weight, walls=walls,
