@@ -88,6 +88,7 @@ def test_sessile_drop_is_a_scene_from_geometry():
         viscosity=[0.1, 0.1], length=builtin.scales.length, observables=builtin.observables)
     _assert_same_scene(own, builtin)
     assert builtin.info["n_drop"] == int(np.sum(np.asarray(own.particles.phase) == 0))
+    np.testing.assert_array_equal(np.asarray(builtin.params.sigma), [[0.0, 1.0, 1.0], [1.0, 0.0, 0.5], [1.0, 0.5, 0.0]])
 
 
 def test_hydrostatic_column_is_a_scene_from_geometry():
