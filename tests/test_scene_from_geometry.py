@@ -34,14 +34,16 @@ def _assert_same_scene(a, b):
 # ----------------------------------------------------------------------------- the built-ins
 
 
-def test_channel_particles_are_the_explicit_lattice():
-    """The hydrostatic column's channel (2 × 0.6 at Δx = 1/20, h = 1.2 Δx: ceil(3.6) = 4 wall
-    rows): fluid at ((i+½)Δx, (j+½)Δx) in lattice order, then the floor rows at y = −4Δx + (k+½)Δx
-    and the lid rows at 0.6 + (k+½)Δx; masses ρΔx², mirror vectors (0, 2 d_w) into the fluid;
-    the Domain reaches 3h beyond the wall slabs."""
-    width, depth, hf, rows = 2.0, 0.6, 1.2, 4
+@pytest.mark.parametrize("hf, rows, depth", [(1.2, 4, 0.6), (1.5, 5, 1.2)])
+def test_channel_particles_are_the_explicit_lattice(hf, rows, depth):
+    """The hydrostatic column's channel (2 × depth at Δx = 1/20, h = h_factor Δx: ceil(3 h_factor)
+    wall rows; at 1.5 the outermost row lies exactly 3h deep): fluid at ((i+½)Δx, (j+½)Δx) in
+    lattice order, then the floor rows at y = −rows Δx + (k+½)Δx and the lid rows at
+    depth + (k+½)Δx; masses ρΔx², mirror vectors (0, 2 d_w) into the fluid; the Domain reaches 3h
+    beyond the wall slabs."""
+    width = 2.0
     scene = hydrostatic_column(box_width=width, depth=depth, dx=DX, h_factor=hf, start="uniform", rho=1.5)
-    nx, ny = 40, 12
+    nx, ny = 40, round(depth / DX)
 
     def block(y0, n_rows):
         x, y = np.meshgrid(0.0 + DX * (np.arange(nx) + 0.5), y0 + DX * (np.arange(n_rows) + 0.5), indexing="ij")
