@@ -148,10 +148,12 @@ def particles_from_geometry(*, box, dx: float, periodic=None, walls=None, h_fact
 def _n_phases(phases) -> int:
     """P = len(phases) + 1; TypeError unless ``phases`` is a tuple (or list) of regions."""
     if not isinstance(phases, (tuple, list)):
-        raise TypeError(f"phases must be a tuple of regions (geometry.Shape or function points -> bool), got {phases!r}")
+        raise TypeError(f"phases must be a tuple of regions (geometry.Shape or function points -> bool), "
+                        f"got {phases!r}")
     for k, region in enumerate(phases):
         if not (isinstance(region, geometry.Shape) or callable(region)):
-            raise TypeError(f"phases[{k}] must be a geometry.Shape or a function points[N, d] -> bool[N], got {region!r}")
+            raise TypeError(f"phases[{k}] must be a geometry.Shape or a function points[N, d] -> bool[N], "
+                            f"got {region!r}")
     return len(phases) + 1
 
 
@@ -293,7 +295,10 @@ def scene_from_geometry(*, box, dx, periodic=None, walls=None, phases=(), sigma=
     walls        the solid, a `geometry.Shape` (φ > 0 inside), or None: its wall particles
                  (`geometry.wall_particles`, 3h deep, mass ρ¹ Δx^d × their weight) and their
                  mirror vectors 2 φ n. Fluid lattice points in the solid (φ >= 0) or not farther
-                 than Δx/2 from a wall particle are left out.
+                 than Δx/2 from a wall particle are left out. A wall not aligned with the lattice
+                 (curved, inclined) leaves the fluid next to it off the lattice's number density
+                 at the start, which the run's density check (10 δ) may refuse: a larger
+                 ``delta`` admits it (docs/own-scene.md, "Walls as shapes").
     phases       regions of the fluid phases 1..P−1, each a `geometry.Shape` (inside: φ > 0) or
                  a function ``points[N, d] -> bool[N]``; the first region holding a point wins,
                  the rest of the fluid is phase P (P = len(phases) + 1). No phase may be empty.
