@@ -32,7 +32,7 @@ def _cap_scene(theta, dx, area=0.5, box_width=2.0, box_height=1.0):
 def _measure(scene, state=None):
     def all_shapes(state):
         return {name: getattr(drop_shape, name)(state, scene)
-                for name in ("contact_angle", "contact_angle_simple", "drop_height", "base_width")}
+                for name in ("contact_angle", "contact_angle_simple", "drop_height", "base_width", "wetted_length")}
     out = jax.jit(all_shapes)(scene.state if state is None else state)
     return {k: float(v) for k, v in out.items()}
 
@@ -52,6 +52,7 @@ def test_cap_shape_observables(theta, inv_dx):
     assert got["contact_angle"] == pytest.approx(theta, abs=tol)
     assert got["drop_height"] == pytest.approx(cap["height"], abs=dx)
     assert got["base_width"] == pytest.approx(cap["base"], abs=dx)
+    assert got["wetted_length"] == pytest.approx(cap["base"], abs=dx)  # the contact points' distance
 
 
 @pytest.mark.slow
@@ -123,7 +124,7 @@ def test_shape_observables_do_not_depend_on_the_wall_orientation(alpha):
     scene, flat = _tilted_drop()
     assert flat["contact_angle"] == pytest.approx(60.0, abs=3.0)  # it is a 60° cap
     turned = _measure(rotated(scene, alpha))
-    for key in ("contact_angle", "contact_angle_simple", "drop_height", "base_width"):
+    for key in ("contact_angle", "contact_angle_simple", "drop_height", "base_width", "wetted_length"):
         assert turned[key] == pytest.approx(flat[key], abs=1e-9), key
 
 
@@ -132,11 +133,14 @@ def test_the_drop_sits_on_the_plane_nearest_its_centroid():
     point, normal, tangent = (np.asarray(v) for v in drop_shape.wall_frame(scene.state, scene))
     np.testing.assert_array_equal(normal, [0.0, 1.0])  # the floor, not the lid
     np.testing.assert_array_equal(tangent, [1.0, 0.0])
+    drop = (np.asarray(scene.particles.phase) == 0) & ~np.asarray(scene.particles.is_wall)
+    centroid = np.asarray(scene.state.position)[drop].mean(0)
+    np.testing.assert_allclose(point, [centroid[0], 0.0], atol=1e-12)  # the base point under the centroid
     # turned by 180° about the channel's middle, the drop hangs from the top plane (the old floor)
     hanging = rotated(scene, 180.0, centre=(1.0, 0.5))
     point, normal, _ = (np.asarray(v) for v in drop_shape.wall_frame(hanging.state, hanging))
     np.testing.assert_allclose(normal, [0.0, -1.0], atol=1e-15)
-    np.testing.assert_allclose(point, [2.0, 1.0], atol=1e-15)
+    np.testing.assert_allclose(point, [2.0 - centroid[0], 1.0], atol=1e-12)
     assert _measure(hanging)["drop_height"] == pytest.approx(flat["drop_height"], abs=1e-9)
 
 
