@@ -65,11 +65,12 @@ def acceleration(position, velocity, nbrs, particles: Particles, params: Params,
     the density sum (`density.wall_compression`); None counts walls at reference density.
     """
     pairs = pair_geometry(position, nbrs, model)
-    weight = None
+    compression = None
     if model.walls and previous_pressure is not None:
-        weight = density.wall_compression(previous_pressure, particles, params, model)
+        compression = density.wall_compression(previous_pressure, particles, params, model)
+    weight = density.number_weight(particles, compression) if model.walls else None
     sigma_n = density.number_density(pairs, model, weight)
-    volume = density.particle_volume(sigma_n, particles, model, weight)
+    volume = density.particle_volume(sigma_n, particles, model, compression)
     rho = density.density_summation(sigma_n, particles)
     pressure = density.tait_pressure(rho, density.phase_reference_density(particles, params), params, model)
     v_eff = velocity
