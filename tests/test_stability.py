@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 import sphjax
-from sphjax import cli, failures
+from sphjax import cli, failures, geometry
 from sphjax.scenes import hydrostatic_column, sessile_drop, spreading_drop
 
 DX = 1 / 10
@@ -67,12 +67,11 @@ def test_the_fluid_stays_above_the_wall(kw):
 ])
 def test_wall_scenes_name_their_lid(builder, kw, top):
     scene = builder(**kw)
-    floor, lid = scene.walls.planes
+    floor, lid = geometry.components(scene.walls)
     assert floor.point[1] == 0.0 and floor.normal == (0.0, 1.0)
     assert lid.point[1] == pytest.approx(top) and lid.normal == (0.0, -1.0)
     b = failures.bounds(scene, failures.Limits(), ke_bound=1.0)
-    np.testing.assert_allclose(np.asarray(b["wall_point"])[:, 1], [0.0, top])
-    flags, _ = failures.step_flags(scene.state, scene.particles, scene.params, scene.model, b)
+    flags, _ = failures.step_flags(scene.state, scene.particles, scene.params, scene.model, b, scene.walls)
     assert not np.asarray(flags).any()  # the start is inside both walls
 
 
