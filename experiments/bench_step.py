@@ -87,7 +87,7 @@ def child(kind: str, n_target: int, dtype: str, repeats: int, steps: int | None,
     bounds = failures.bounds(scene, failures.Limits(), 1e30)
     bounds["enabled"] = jnp.asarray(True)
     args = (scene.particles, scene.params, bounds)
-    chunk = sim.compiled_chunk(scene.model, k)
+    chunk = sim.compiled_chunk(scene.model, k, scene.walls)
     t0 = time.perf_counter()
     compiled = chunk.lower(state, nbrs, *args).compile()
     compile_s = time.perf_counter() - t0

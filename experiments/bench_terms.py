@@ -82,7 +82,7 @@ def main():
     # a state from a few steps in (not the lattice at rest)
     bounds = failures.bounds(scene, failures.Limits(), 1e30)
     bounds["enabled"] = jnp.asarray(False)  # never freeze a timed chunk
-    out = sim.compiled_chunk(m, args.steps)(state, nbrs, P, prm, bounds)
+    out = sim.compiled_chunk(m, args.steps, scene.walls)(state, nbrs, P, prm, bounds)
     state, nbrs = out["state"], out["nbrs"]
     x, v, p_prev = state.position, state.velocity, state.pressure
     search = sim.search(m)  # the cached search whose list functions simulate uses
@@ -131,7 +131,7 @@ def main():
         v_half = state.velocity + 0.5 * dt * state.acceleration
         xn = neighbours.shift_fn(m.domain)(state.position, dt * v_half)
         new = state.replace(position=xn, velocity=v_half + 0.5 * dt * acc, acceleration=acc, time=state.time + dt)
-        flags, ke = failures.step_flags(new, P, prm, m, bounds)
+        flags, ke = failures.step_flags(new, P, prm, m, bounds, scene.walls)
         return new, flags, ke
 
     def t_update(x, nb):
@@ -157,7 +157,7 @@ def main():
     k = args.steps
 
     def chunk_of(model):
-        c = sim.compiled_chunk(model, k)
+        c = sim.compiled_chunk(model, k, scene.walls)
         return lambda s, nb: c(s, nb, P, prm, bounds)
 
     fns = {name: jax.jit(f) for name, (f, _) in terms.items()}
@@ -204,7 +204,7 @@ def main():
                 "no_walls_periodic_same_n": (ps.model, ps, ps_state, ps_nbrs, ps_bounds)}
 
     def variant_chunk(mv, sc, b):
-        c = sim.compiled_chunk(mv, k)
+        c = sim.compiled_chunk(mv, k, sc.walls)
         return lambda s, nb: c(s, nb, sc.particles, sc.params, b)
 
     vf = {name: variant_chunk(mv, sc, b) for name, (mv, sc, _, _, b) in variants.items()}
@@ -233,10 +233,17 @@ def main():
     # ---- 3. memory locality: the same particles in lattice (cell) order and randomly permuted
     import numpy as np
     perm = np.random.default_rng(0).permutation(n)
+    wall_row = np.full(n, -1)
+    wall_row[np.asarray(P.wall_ids)] = np.arange(len(P.wall_ids))
+
+    def per_wall(values):  # the wall rows of `values` in the order of the permuted wall particles
+        return np.asarray(values)[wall_row[perm[np.asarray(P.is_wall)[perm]]]]
     shuffled = scene.replace(state=jax.tree.map(lambda a: a[perm] if a.ndim else a, scene.state),
-                             particles=sphjax.Particles.of(P.phase[perm], P.mass[perm], P.is_wall[perm]))
+                             particles=sphjax.Particles.of(P.phase[perm], P.mass[perm], P.is_wall[perm],
+                                                           wall_mirror=per_wall(P.wall_mirror),
+                                                           wall_weight=per_wall(P.wall_weight)))
     sh_state, sh_nbrs = sim.prepare(shuffled)
-    sh_chunk = sim.compiled_chunk(m, k)
+    sh_chunk = sim.compiled_chunk(m, k, scene.walls)
     loc = timer({"lattice_order": fns["chunk_per_step"],
                  "random_order": lambda s, nb: sh_chunk(s, nb, shuffled.particles, shuffled.params, bounds)},
                 {"lattice_order": (state, nbrs), "random_order": (sh_state, sh_nbrs)}, args.repeats)

@@ -128,7 +128,7 @@ def ours_child(inv: int, h_factor: float, dtype: str, steps: int, repeats: int, 
     state, nbrs = sim.prepare(scene)
     bounds = failures.bounds(scene, failures.Limits(), 1e30)
     bounds["enabled"] = jnp.asarray(True)
-    chunk = sim.compiled_chunk(scene.model, steps)
+    chunk = sim.compiled_chunk(scene.model, steps, scene.walls)
     t0 = time.perf_counter()
     out = chunk(state, nbrs, scene.particles, scene.params, bounds)
     jax.block_until_ready(out)
