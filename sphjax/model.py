@@ -367,7 +367,7 @@ class Scene:
     """Everything a run needs: initial `State`, `Particles`, `Params`, `Model`, the wall geometry,
     the scales, the names of the shape observables a run records, and ``info``.
 
-    walls        `geometry.Walls` (None without walls): the solid's signed distance, normals and
+    walls        a `geometry.Shape` (None without walls): the solid's signed distance, normals and
                  mirror points; the penetration check and the drop-shape observables read it.
     scales       `Scales`: sound speed, δ, velocity and length scales, time-step limits.
     observables  names in `sphjax.observables.SHAPE_OBSERVABLES` that `simulate` records besides
