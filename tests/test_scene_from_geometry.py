@@ -223,7 +223,7 @@ def test_the_docs_example_runs(monkeypatch):
     simulate = sphjax.simulate
 
     def short(scene, t_end, **kw):
-        return simulate(scene, t_end=2 * float(scene.params.dt), progress=False)
+        return simulate(scene, t_end=2 * float(scene.params.dt), progress=False, **kw)
 
     monkeypatch.setattr(sphjax, "simulate", short)
     namespace = {}
