@@ -32,8 +32,10 @@ n = ceil(D/Δx) layers at the depths (k + ½)Δx below the surface, k < n, each 
 particle, so that a fluid particle near the wall sees a wall of the fluid's own number density
 1/Δx^d on the other side of the surface:
 
-    plane along an axis   the square lattice ``lattice`` of the slab n Δx deep (the fluid's own
-                          lattice continued through the surface, as the channel walls always were);
+    plane along an axis   the square lattice ``lattice`` of the slab n Δx deep, over [lo, hi) on
+                          the periodic axes and n Δx wider on each side of the open ones (the
+                          fluid's own lattice continued through the surface, as the channel
+                          walls always were);
     plane at an angle     rows parallel to it, Δx apart along it, weight 1;
     disc                  rings r_k = R ∓ (k + ½)Δx (inside a solid disc / outside it for a pipe)
                           of n_k = round(2π r_k/Δx) particles, alternate rings turned by half a
@@ -45,7 +47,9 @@ of a curved wall are shorter or longer than the surface), so each carries the we
 w = V_w/Δx^d, its share of the layer's area 2π r_k Δx (volume in 3-D): the density sum counts a
 wall particle as w fluid particles and its volume is w Δx^d (`physics.density`). The weights of a
 disc's rings add up to the area of the annulus they fill (the disc's area when it is filled to
-its centre), so the wall's number density is right on average around a wall of any curvature.
+its centre), so that the wall's number density near its surface does not depend on how n_k
+was rounded: a curved wall of any radius supplies the half of 1/Δx^d that a continuum solid
+would (tests/test_wall_layers.py).
 Combined shapes collect their members' layers (inside layers for the members of a union or
 intersection and a difference's solid, outside layers for its hole and under a complement) and
 keep a candidate only where it lies in the solid within D + Δx/2 of the surface, where its own
@@ -579,8 +583,8 @@ def _box_layers(shape: Box, sign: float, box: _Reach) -> np.ndarray:
 
 def _kept(x: np.ndarray, solid: Shape, leaf: Shape, sign: float, box: _Reach) -> np.ndarray:
     """The candidates ``x`` of ``leaf`` that lie in the solid (0 < φ < depth + Δx/2), where the
-    leaf sets φ (φ = sign·φ_leaf to 10⁻³Δx), inside [lo, hi) on the periodic axes and within
-    ``depth`` of the box on the open ones."""
+    leaf sets φ (φ = sign·φ_leaf to 10⁻³Δx), inside [lo, hi) on the periodic axes and closer
+    than depth + Δx/2 to the box on the open ones (the n layers reach (n − ½)Δx < depth + Δx/2)."""
     if len(x) == 0:
         return np.zeros(0, dtype=bool)
     phi = np.asarray(solid.signed_distance(jnp.asarray(x)), dtype=float)
@@ -588,7 +592,7 @@ def _kept(x: np.ndarray, solid: Shape, leaf: Shape, sign: float, box: _Reach) ->
     gap = np.where(box.periodic, 0.0, np.maximum(np.maximum(box.lo - x, x - box.hi), 0.0))
     on_box = np.all(~box.periodic | ((x >= box.lo) & (x < box.hi)), axis=-1)
     return ((phi > 0) & (phi < box.depth + 0.5 * box.dx) & (np.abs(phi - own) <= 1e-3 * box.dx) & on_box
-            & (np.linalg.norm(gap, axis=-1) <= box.depth))
+            & (np.linalg.norm(gap, axis=-1) < box.depth + 0.5 * box.dx))
 
 
 def _first_of_close(x: np.ndarray, box: _Reach) -> np.ndarray:

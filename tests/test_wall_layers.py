@@ -11,7 +11,6 @@ particle as w_w c_w fluid particles and gives it the volume Δx^d w_w/c_w (docs/
 """
 import math
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -23,7 +22,6 @@ from sphjax.kernels import quintic_w
 from sphjax.model import Domain, Model, Particles
 from sphjax.neighbours import pair_geometry
 from sphjax.physics import density
-from sphjax.scenes.channel import walled_channel
 
 DX = 1.0
 
@@ -37,19 +35,27 @@ def _walls(solid, h, half=12.0):
     return wall_particles(solid, dx=DX, depth=3 * h, lo=(-half, -half), hi=(half, half), periodic=(False, False))
 
 
-@pytest.mark.parametrize("h_factor", [1.0, 1.3])
+@pytest.mark.parametrize("h_factor", [1.0, 1.3, 1.5])
 def test_axis_aligned_planes_are_the_channel_walls_bit_for_bit(h_factor):
+    """The floor and lid of the channel give the lattice rows of the two slabs ceil(3h/Δx) deep,
+    floor then lid, as the channel's walls were always laid (`lattice` of each slab; at
+    h = 1.5Δx the outermost row lies 3h deep, to rounding)."""
     W, H, dx = 2.0, 1.0, 1 / 30
     x, w = wall_particles(Plane((0, 0), (0, 1)) | Plane((0, H), (0, -1)), dx=dx, depth=3 * h_factor * dx,
                           lo=(0, 0), hi=(W, H), periodic=(True, False))
-    np.testing.assert_array_equal(x, walled_channel(W, H, dx, h_factor).walls)
+    rows = math.ceil(3 * h_factor - 1e-9)
+    nx, ny = round(W / dx), round(H / dx)
+    former = np.concatenate([lattice((0.0, -rows * dx), (nx * dx, 0.0), dx),
+                             lattice((0.0, ny * dx), (nx * dx, ny * dx + rows * dx), dx)])
+    np.testing.assert_array_equal(x, former)
     np.testing.assert_array_equal(w, np.ones(len(x)))
 
 
 SOLIDS = {"fibre 3dx": Disc((0.3, -0.2), 3.0), "fibre 6dx": Disc((0.0, 0.0), 6.0),
           "pipe 3dx": ~Disc((0.3, -0.2), 3.0), "pipe 6dx": Box((-12.0, -12.0), (12.0, 12.0)) - Disc((0.0, 0.0), 6.0),
           "plane 15°": _inclined(15.0), "plane 30°": _inclined(30.0),
-          "plane and fibre": Plane((0.0, -4.0), (0.0, 1.0)) | Disc((0.0, -2.5), 3.0)}
+          "plane and fibre": Plane((0.0, -4.0), (0.0, 1.0)) | Disc((0.0, -2.5), 3.0),
+          "box": Box((-4.0, -3.0), (5.0, 2.0)), "box hole": ~Box((-6.0, -5.0), (7.0, 4.0))}
 
 
 @pytest.mark.parametrize("name", SOLIDS)
@@ -74,6 +80,16 @@ def test_ring_weights_add_up_to_the_annulus(radius, h):
     assert np.sum(w) * DX**2 == pytest.approx(math.pi * (radius**2 - max(radius - n * DX, 0.0) ** 2), rel=1e-12)
     x, w = _walls(~Disc((0.0, 0.0), radius), h, half=radius)
     assert np.sum(w) * DX**2 == pytest.approx(math.pi * ((radius + n * DX) ** 2 - radius**2), rel=1e-12)
+
+
+@pytest.mark.parametrize("radius", [1.6, 3.0])
+def test_ball_shells_add_up_to_the_shell_volume(radius):
+    """3-D: Σ w_w Δx³ = 4π/3 (R³ − (R − nΔx)³) (to the centre when the shells reach it), the
+    shells in the solid and no two particles closer than Δx/2."""
+    ball = Disc((0.0, 0.0, 0.0), radius)
+    x, w = wall_particles(ball, dx=DX, depth=3.0, lo=(-5.0,) * 3, hi=(5.0,) * 3, periodic=(False,) * 3)
+    assert np.sum(w) * DX**3 == pytest.approx(4 * math.pi / 3 * (radius**3 - max(radius - 3 * DX, 0.0) ** 3), rel=1e-12)
+    assert np.all(np.asarray(ball.signed_distance(jnp.asarray(x))) > 0) and not cKDTree(x).query_pairs(0.5 * DX)
 
 
 def _number_density(points, positions, weights, h):
@@ -169,7 +185,8 @@ def test_density_sum_counts_wall_weight_times_compression(compression):
     np.testing.assert_allclose(sigma_n, expected, rtol=1e-12)
     volume = np.asarray(density.particle_volume(sigma_n, particles, model, c))
     walls = np.asarray(particles.wall_ids)
-    np.testing.assert_allclose(volume[walls], model.dx**2 * weight_of(position[walls]) / (compression or 1.0), rtol=1e-14)
+    expected_volume = model.dx**2 * weight_of(position[walls]) / (compression or 1.0)
+    np.testing.assert_allclose(volume[walls], expected_volume, rtol=1e-14)
 
 
 def test_unit_weights_are_today_bit_for_bit():
