@@ -15,8 +15,11 @@ The causes, in the order of priority used to name *the* cause when several fire 
                       combinations. The shape is static (the compiled guard closes over it,
                       `step_flags`); the margin is data. Scenes without walls are not checked.
 ``density``           max over fluid particles of ``|ρ/ρ0 − 1|`` above ``max_density_error``
-                      (default 10 × the scene's design density variation δ, ``scene.scales.delta``,
-                      i.e. 0.1 for δ = 0.01).
+                      (default: the start's own error plus 10 × the scene's design density
+                      variation δ, ``scene.scales.delta``, i.e. + 0.1 for δ = 0.01). A start on the
+                      lattice has next to no error; a lattice cut by a wall off its axes (an
+                      inclined plane, a fibre, a pipe) starts with up to ~20 % in the first fluid
+                      layer, which the first steps relax.
 ``kinetic_energy``    total fluid kinetic energy above ``ke_factor`` (100) × max(E_ref, E_seen),
                       see below.
 ``neighbour_overflow``  (host side) the neighbour list kept overflowing after re-allocations.
@@ -55,7 +58,7 @@ N_WORST = 5
 class Limits:
     """Bounds of the failure checks (see the module docstring).
 
-    max_density_error  bound on max|ρ/ρ0 − 1| of fluid particles; None: 10 × ``scene.scales.delta``.
+    max_density_error  bound on max|ρ/ρ0 − 1| of fluid particles; None: `density_bound`'s rule.
     ke_factor          kinetic-energy blow-up factor over max(E_ref, E_seen).
     wall_margin        tolerated depth (in dx) of a fluid particle inside a wall, φ(x) <= wall_margin·dx.
     """
@@ -73,10 +76,19 @@ class Limits:
         if not (_is_number(self.wall_margin) and self.wall_margin >= 0):
             raise ValueError(f"wall_margin must be a number >= 0, got {self.wall_margin!r}")
 
-    def density_bound(self, scene: Scene) -> float:
+    def density_bound(self, scene: Scene, start: State | None = None) -> float:
+        """``max_density_error`` if given, else 10 δ + max over fluid of |ρ/ρ0 − 1| in ``start``
+        (the prepared start state, `density_error`; None: 0)."""
         if self.max_density_error is not None:
             return float(self.max_density_error)
-        return 10.0 * _scales(scene).delta
+        return 10.0 * _scales(scene).delta + (0.0 if start is None else density_error(start, scene))
+
+
+def density_error(state: State, scene: Scene) -> float:
+    """max over fluid particles of |ρ/ρ0 − 1| (host side)."""
+    fluid = ~np.asarray(scene.particles.is_wall)
+    rho0 = np.asarray(scene.params.rho0)[np.clip(np.asarray(scene.particles.phase), 0, scene.model.n_phases - 1)]
+    return float(np.max(np.abs(np.asarray(state.density) / rho0 - 1.0)[fluid], initial=0.0))
 
 
 def _is_number(x) -> bool:
@@ -105,11 +117,12 @@ def reference_energy(scene: Scene, state: State) -> float:
     return ek0 + 0.5 * float(np.sum(mass)) * (s.velocity_scale ** 2 + (s.delta * s.sound_speed) ** 2)
 
 
-def bounds(scene: Scene, limits: Limits, ke_bound: float) -> dict:
+def bounds(scene: Scene, limits: Limits, ke_bound: float, density_bound: float | None = None) -> dict:
     """The check bounds as arrays for the jitted chunk (dynamic: changing them never recompiles).
 
     ``lo``/``hi`` ``[d]``: domain bounds on non-periodic axes, ∓inf on periodic ones;
-    ``wall_depth``: the tolerated depth ``wall_margin``·dx; ``max_density_error`` and ``ke_bound``.
+    ``wall_depth``: the tolerated depth ``wall_margin``·dx; ``max_density_error`` (``density_bound``,
+    None: ``limits.density_bound(scene)``, without the start's error) and ``ke_bound``.
     The wall itself is not data: `step_flags` takes the static ``scene.walls``.
     """
     m = scene.model
@@ -118,7 +131,8 @@ def bounds(scene: Scene, limits: Limits, ke_bound: float) -> dict:
     hi = [h if not p else np.inf for h, p in zip(m.domain.hi, m.domain.periodic)]
     return {"lo": jnp.asarray(lo, ftype), "hi": jnp.asarray(hi, ftype),
             "wall_depth": jnp.asarray(limits.wall_margin * m.dx, ftype),
-            "max_density_error": jnp.asarray(limits.density_bound(scene), ftype),
+            "max_density_error": jnp.asarray(limits.density_bound(scene) if density_bound is None else density_bound,
+                                             ftype),
             "ke_bound": jnp.asarray(ke_bound, ftype)}
 
 

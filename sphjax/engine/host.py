@@ -112,7 +112,7 @@ class HostLoop:
 
     def _bounds(self):
         ke_bound = self.limits.ke_factor * max(self.run_plan["e_ref"], self.c["ke_seen"])
-        b = failures.bounds(self.scene, self.limits, ke_bound)
+        b = failures.bounds(self.scene, self.limits, ke_bound, self.run_plan["max_density_error"])
         b["enabled"] = jnp.asarray(bool(self.run_plan["check"]))
         return b
 

@@ -122,7 +122,8 @@ def simulate(scene: Scene, t_end: float, record_every: float | None = None, n_re
     initial_state start from this `State` (its time, and its acceleration as it is: pass a
                   `Result.state`) instead of ``scene.state``; ``t_end`` is absolute.
     max_density_error, limits   failure bounds (`sphjax.failures.Limits`; max_density_error
-                  overrides the one in ``limits``; default 10 × the scene's δ).
+                  overrides the one in ``limits``; default the start's density error + 10 × the
+                  scene's δ).
     check         False: no failure detection (the run goes on through NaN).
     allow_unstable_dt  accept params.dt above ``scene.scales.dt_stable`` (None: the scene's choice).
 
@@ -153,7 +154,7 @@ def simulate(scene: Scene, t_end: float, record_every: float | None = None, n_re
     run = {"t_start": t0, "t_end": float(t_end), "dt": dt, "n_records": n_records, "record_every": record_every,
            "steps_per_chunk": steps_per_chunk, "n_chunks": n_chunks, "snapshot_every": snapshot_every,
            "checkpoint_every": checkpoint_every, "check": bool(check),
-           "limits": dataclasses.asdict(limits), "max_density_error": limits.density_bound(scene),
+           "limits": dataclasses.asdict(limits), "max_density_error": limits.density_bound(scene, state),
            "e_ref": failures.reference_energy(scene, state), "observables": sorted(extra),
            "seed": None}
     counters = {"chunk": 0, "step": 0, "n_rows": 0, "n_snapshots": 0, "reallocations": 0, "rebuilds": 0,
