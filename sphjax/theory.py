@@ -141,6 +141,96 @@ def spherical_cap(volume, theta_deg):
     return _cap_dict(radius, theta, 2.0 / radius)
 
 
+# ----------------------------------------------------------------------------- drops on a circular wall
+#
+# Frame: the wall circle of radius R_c centred at the origin, the drop's middle on the +y axis,
+# the contact points at (±R_c sin β, R_c cos β) (β the half wetted angle seen from the wall's
+# centre), the chord between them of half-length c = R_c sin β. s = +1 on a fibre (the drop
+# outside the circle), s = −1 in a pipe (inside it). The interface is the arc of half-angle γ over
+# the chord, γ > 0 when it bulges away from the wall (into the ambient): with g(γ) = (γ − sin γ cos γ)/sin² γ
+# (odd; c² g(γ) is the signed area between the chord and the arc), the angle inside the drop
+# between the two arcs is θ = γ − s β and the drop's area A = c² [g(θ + s β) − g(s β)].
+
+
+def _segment_ratio(gamma):
+    """g(γ) = (γ − sin γ cos γ)/sin² γ, the area between a chord of half-length 1 and its arc of
+    half-angle γ ∈ (−π, π), signed like γ; for |γ| < 0.01 (cancellation) its Taylor series
+    2γ/3 + 4γ³/45 + 4γ⁵/315 + 8γ⁷/4725."""
+    if abs(gamma) < 1e-2:
+        g2 = gamma * gamma
+        return gamma * (2.0 / 3.0 + g2 * (4.0 / 45.0 + g2 * (4.0 / 315.0 + g2 * 8.0 / 4725.0)))
+    return (gamma - math.sin(gamma) * math.cos(gamma)) / math.sin(gamma) ** 2
+
+
+def _lens_area(beta, theta, wall_radius, s):
+    c = wall_radius * math.sin(beta)
+    return c * c * (_segment_ratio(theta + s * beta) - _segment_ratio(s * beta))
+
+
+def drop_on_circle(area, theta_deg, wall_radius, concave=False):
+    """2-D drop of area A on a circular wall of radius R_c, outside it (a fibre, ``concave=False``)
+    or inside it (a pipe, ``concave=True``), no gravity: the interface is a circular arc meeting the
+    wall circle at the contact angle θ (inside the drop, against the local wall normal).
+
+    With the wall's centre at the origin, the drop's middle on the +y axis, the contact points at
+    (±R_c sin β, R_c cos β) (β the half wetted angle), the chord half-length c = R_c sin β,
+    s = +1 (fibre) or −1 (pipe), and the interface arc's half-angle over the chord γ = θ + s β
+    (> 0: the arc bulges away from the wall):
+
+        A = c² [g(γ) − g(s β)],   g(x) = (x − sin x cos x)/sin² x,
+
+    solved for β by Brent's method (A grows monotonically from 0 as β goes from 0 to π − θ on a fibre,
+    to π in a pipe, where A → π R_c²). Then the interface curvature κ = sin γ/c (Δp/σ, > 0 when the
+    drop's pressure is the higher), R = 1/|κ|, the arc's centre at y_C = R_c cos β − s c cot γ, the
+    apex at y_a = R_c cos β + s c tan(γ/2), the height s (y_a − R_c) (the interface's distance from the
+    wall along the normal through the drop's middle) and the wetted arc length 2 R_c β.
+    R_c → ∞ gives `circular_cap` (γ → θ, κ → 1/R). The drop must fit in the pipe: A < π R_c².
+    Keys: R, laplace (κ), centre_distance (|y_C|), centre (0, y_C), height, wetted_length, half_angle
+    (β in degrees), contact_point (the one at x > 0), area, concave. Lengths in the units of R_c.
+    """
+    area = _positive("area", area)
+    theta = _angle(theta_deg)
+    wall_radius = _positive("wall_radius", wall_radius)
+    if not isinstance(concave, (bool, np.bool_)):
+        raise ValueError(f"concave must be True (a drop inside a pipe) or False (on a fibre), got {concave!r}")
+    s = -1.0 if concave else 1.0
+    beta_max = math.pi if concave else math.pi - theta
+    if concave and not area < math.pi * wall_radius**2:
+        raise ValueError(f"area must be < pi wall_radius^2 = {math.pi * wall_radius**2:.6g} for a drop inside a "
+                         f"pipe of wall_radius={wall_radius}, got {area!r}")
+
+    def residual(beta):  # log A(β) − log A, A(β) spans decades
+        return math.log(_lens_area(beta, theta, wall_radius, s)) - math.log(area)
+
+    lo, hi = 0.5 * beta_max, 0.5 * beta_max
+    while residual(lo) > 0.0:
+        lo *= 0.5
+        if lo < 1e-150:
+            raise ValueError(f"area={area!r} is too small to resolve on wall_radius={wall_radius!r}")
+    while residual(hi) < 0.0:
+        hi = 0.5 * (hi + beta_max)
+        if beta_max - hi < 1e-15 * beta_max:
+            raise ValueError(f"area={area!r} is too large for wall_radius={wall_radius!r} at theta_deg={theta_deg!r}")
+    beta = optimize.brentq(residual, lo, hi, xtol=1e-15, rtol=4.0 * np.finfo(float).eps, maxiter=200)
+    c, gamma = wall_radius * math.sin(beta), theta + s * beta
+    laplace = math.sin(gamma) / c
+    chord_y = wall_radius * math.cos(beta)
+    centre_y = chord_y - s * c / math.tan(gamma) if gamma != 0.0 else math.inf
+    apex_y = chord_y + s * c * math.tan(gamma / 2.0)
+    return {
+        "R": 1.0 / abs(laplace) if laplace != 0.0 else math.inf,
+        "laplace": laplace,
+        "centre_distance": abs(centre_y),
+        "centre": (0.0, centre_y),
+        "height": s * (apex_y - wall_radius),
+        "wetted_length": 2.0 * wall_radius * beta,
+        "half_angle": math.degrees(beta),
+        "contact_point": (c, chord_y),
+        "area": _lens_area(beta, theta, wall_radius, s),
+        "concave": bool(concave),
+    }
+
+
 # ----------------------------------------------------------------------------- paper eqs. 10-11
 
 
