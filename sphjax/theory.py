@@ -186,7 +186,8 @@ def drop_on_circle(area, theta_deg, wall_radius, concave=False):
     wall along the normal through the drop's middle) and the wetted arc length 2 R_c β.
     R_c → ∞ gives `circular_cap` (γ → θ, κ → 1/R). The drop must fit in the pipe: A < π R_c².
     Keys: R, laplace (κ), centre_distance (|y_C|), centre (0, y_C), height, wetted_length, half_angle
-    (β in degrees), contact_point (the one at x > 0), area, concave. Lengths in the units of R_c.
+    (β in degrees), arc_half_angle (γ in degrees), contact_point (the one at x > 0), area, concave.
+    Lengths in the units of R_c.
     """
     area = _positive("area", area)
     theta = _angle(theta_deg)
@@ -225,6 +226,7 @@ def drop_on_circle(area, theta_deg, wall_radius, concave=False):
         "height": s * (apex_y - wall_radius),
         "wetted_length": 2.0 * wall_radius * beta,
         "half_angle": math.degrees(beta),
+        "arc_half_angle": math.degrees(gamma),
         "contact_point": (c, chord_y),
         "area": _lens_area(beta, theta, wall_radius, s),
         "concave": bool(concave),

@@ -36,6 +36,9 @@ def test_contact_point_lies_on_both_circles_at_the_contact_angle(theta, radius, 
     assert math.degrees(math.acos(np.clip(n_i @ n_s, -1, 1))) == pytest.approx(theta, abs=1e-8)
     assert drop["wetted_length"] == pytest.approx(2.0 * radius * math.radians(drop["half_angle"]), rel=1e-14)
     assert drop["laplace"] * drop["R"] == pytest.approx(math.copysign(1.0, drop["laplace"]), rel=1e-14)
+    gamma = math.radians(drop["arc_half_angle"])
+    assert gamma == pytest.approx(math.radians(theta) + (-1 if concave else 1) * math.radians(drop["half_angle"]))
+    assert drop["R"] * abs(math.sin(gamma)) == pytest.approx(p[0], rel=1e-12)
 
 
 @pytest.mark.parametrize("theta, radius, concave", [(t, r, c) for t in ANGLES for r in (0.5, 1.0) for c in (False, True)])
