@@ -108,6 +108,10 @@ def drop_on_cylinder(*, wall_radius=0.5, concave=False, area=0.5, start="cap90",
     The other parameters are those of `sessile_drop` (square lattice only; the wall particles are
     rings following the circle, `geometry.wall_particles`).
 
+    The lattice, cut by the circle, leaves fluid particles closer to it than Δx/2, whose summation
+    density at t = 0 can exceed `simulate`'s default failure bound (10 δ): run with a larger
+    ``max_density_error`` (experiments/curved_walls.py uses 0.3).
+
     ``info``: "area", "n_drop", "young_angle" (degrees), "theory" (`theory.drop_on_circle` of the
     lattice area), "start_theory" (the start's lens), "wall_centre", "wall_radius", "concave",
     "t_end", "start". Runs record contact_angle, contact_angles (against the circle's local

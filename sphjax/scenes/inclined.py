@@ -118,6 +118,10 @@ def inclined_drop(*, incline=0.0, width=1.0, height=0.5, start="rectangle", box_
     lattice of `custom.scene_from_geometry`; the wall particles follow the plane,
     `geometry.wall_particles`).
 
+    At α ≠ 0 the lattice, cut by the wall, leaves fluid particles closer to it than Δx/2, whose
+    summation density at t = 0 can exceed `simulate`'s default failure bound (10 δ): run with a
+    larger ``max_density_error`` (experiments/curved_walls.py uses 0.3).
+
     ``info``: "area", "n_drop", "young_angle" (degrees), "theory" (`theory.circular_cap` of the
     lattice area: the equilibrium in the wall's frame), "incline", "foot", "tangent", "normal",
     "t_end", "start", "start_size". Runs record contact_angle, contact_angles (against the plane's
