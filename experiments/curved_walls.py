@@ -210,7 +210,8 @@ def plot(data: dict):
     cx.axhline(0, color="k", lw=0.6)
     cx.set(xlabel="t", ylabel="max φ over the fluid / Δx", title="deepest penetration (every case)")
     for a in (ax, bx):
-        a.legend(fontsize=7)
+        if a.get_legend_handles_labels()[0]:
+            a.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(OUT.with_suffix(".png"), dpi=120)
 
