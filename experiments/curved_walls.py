@@ -146,6 +146,8 @@ def summary(scene, h: dict) -> dict:
             mean, std = late_stats(t, h[key])
             out[key], out[key + "_std"] = mean, std
     out["height_theory"] = ref["height"]
+    # drop_height is the largest distance from the wall, −φ_s: in a pipe at most R_c (the drop past the centre)
+    out["wall_distance_theory"] = min(ref["height"], info["wall_radius"]) if info.get("concave") else ref["height"]
     out["wetted_length_theory"] = ref["base"] if "base" in ref else ref["wetted_length"]
     out["max_penetration"] = float(np.max(h["penetration"]))
     out["max_penetration_dx"] = out["max_penetration"] / scene.model.dx
@@ -198,8 +200,8 @@ def plot(data: dict):
             x = np.arange(len(circ))
             bx.plot(x, [c["summary"]["contact_angle"] - c["summary"]["young_angle"] for c in circ], "o",
                     label=f"angle − Young (°), 1/{inv}")
-            bx.plot(x, [100 * (c["summary"]["drop_height"] / c["summary"]["height_theory"] - 1) for c in circ], "x",
-                    label=f"height / theory − 1 (%), 1/{inv}")
+            bx.plot(x, [100 * (c["summary"]["drop_height"] / c["summary"]["wall_distance_theory"] - 1) for c in circ],
+                    "x", label=f"height / theory − 1 (%), 1/{inv}")
             bx.set_xticks(x, [c["case"] for c in circ], rotation=60, fontsize=7)
     for c in cases:
         cx.plot(c["series"]["t"], np.asarray(c["series"]["penetration"]) / c["dx"], lw=0.8)
@@ -245,7 +247,7 @@ def main():
         timing = (f", {case['ms_per_step']:.1f} ms/step (sessile {case['ms_per_step_sessile']:.1f})"
                   if "ms_per_step" in case else "")
         print(f"{name} 1/dx={args.dx}: θ = {s.get('contact_angle', float('nan')):.2f}° (Young {s['young_angle']:.1f}°), "
-              f"height {s.get('drop_height', float('nan')):.4f} (theory {s['height_theory']:.4f}), max penetration "
+              f"height {s.get('drop_height', float('nan')):.4f} (theory {s['wall_distance_theory']:.4f}), max penetration "
               f"{s['max_penetration_dx']:.3f} dx ({case['wall_time_s']:.0f} s){timing}"
               f"{'  FAILED' if case['failed'] else ''}", flush=True)
     plot(data)

@@ -152,6 +152,23 @@ def test_drop_on_cylinder_validation():
         drop_on_cylinder(area=-0.5)
 
 
+# ----------------------------------------------------------------------------- measured at rest
+
+
+@pytest.mark.parametrize("builder, kw, theta", [
+    (inclined_drop, {"incline": 45.0}, 60.0), (inclined_drop, {"incline": 15.0}, 120.0),
+    (drop_on_cylinder, {"wall_radius": 0.5}, 120.0), (drop_on_cylinder, {"wall_radius": 1.0}, 60.0),
+    (drop_on_cylinder, {"wall_radius": 1.0, "concave": True}, 120.0)])
+def test_cap_start_measures_the_young_angle_against_the_local_normal(builder, kw, theta):
+    """The equilibrium start, measured by `observables.contact_angle` (the substrate's own normal at
+    the contact points): within the lattice's few degrees of Young, where an angle against the
+    lattice's vertical (or a lens built about the wrong centre) is off by 15° or more."""
+    s1w, s2w = ANGLE_TENSIONS[theta]
+    scene = builder(**kw, start="cap", sigma_1w=s1w, sigma_2w=s2w, dx=1 / 30)
+    angle = float(sphjax.observables.SHAPE_OBSERVABLES["contact_angle"](scene.state, scene))
+    assert angle == pytest.approx(theta, abs=4.0)
+
+
 # ----------------------------------------------------------------------------- one run
 
 
