@@ -154,10 +154,9 @@ def summary(scene, h: dict) -> dict:
     return out
 
 
-def run_case(name: str, inv_dx: int, t_end: float | None, n_records: int, time_steps: int,
+def run_case(name: str, inv_dx: int, t_end: float, n_records: int, time_steps: int,
              max_density_error: float | None = None) -> dict:
     scene = build(name, inv_dx)
-    t_end = scene.info["t_end"] if t_end is None else t_end
     started = time.time()
     try:
         result = sphjax.simulate(scene, t_end, n_records=n_records, progress=False, max_density_error=max_density_error,
