@@ -11,7 +11,9 @@ Each run records the contact angles against the local wall normal (both sides an
 the drop height, the wetted length and, at every record, the deepest penetration of a fluid
 particle into the solid, max φ(x_i) over the fluid (φ the solid's signed distance; < 0: none).
 The summary averages the last quarter of the run and sets it beside the exact equilibrium
-(`theory.circular_cap` rotated with the wall, `theory.drop_on_circle`). Cost: ms per step of each
+(`theory.circular_cap` rotated with the wall, `theory.drop_on_circle`); drop_height, the largest
+distance −φ from the wall, is set beside the theory's height, or beside R_c in a pipe where the
+drop reaches past the centre ("wall_distance_theory"). Cost: ms per step of each
 scene and of a flat sessile drop with the same number of particles (`sessile_drop` on a channel
 of height 1 and the width that matches the count), timed alike (`ms_per_step`: the jitted chunk of
 `--time-steps` steps, best of 3 after a warm-up).
