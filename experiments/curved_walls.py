@@ -19,8 +19,8 @@ of height 1 and the width that matches the count), timed alike (`ms_per_step`: t
 `--time-steps` steps, best of 3 after a warm-up).
 
 The lattice cut by a wall that is no lattice line leaves fluid particles closer to the wall than
-Δx/2, whose summation density at t = 0 exceeds `simulate`'s default bound (10 δ): the runs use
-max_density_error = 0.3 (``--max-density-error``), stored with each case.
+Δx/2, whose summation density at t = 0 is off by up to ~20 %: `simulate`'s density check allows
+for the start's own error (``--max-density-error`` sets a fixed bound instead; stored with each case).
 
 Writes experiments/results/curved_walls.json (summaries and the recorded series, no particle
 histories; reruns replace their cases) and curved_walls.png.
@@ -226,7 +226,8 @@ def main():
     ap.add_argument("--t-end", type=float, default=10.0, help="end time (default 10)")
     ap.add_argument("--n-records", type=int, default=50)
     ap.add_argument("--time-steps", type=int, default=20, help="steps per timed chunk (0: no timing)")
-    ap.add_argument("--max-density-error", type=float, default=0.3, help="failure bound on max|ρ/ρ0 − 1|")
+    ap.add_argument("--max-density-error", type=float, default=None,
+                    help="failure bound on max|ρ/ρ0 − 1| (default: the start's error + 10 δ)")
     ap.add_argument("--list", action="store_true", help="list the case names and exit")
     ap.add_argument("--plot", action="store_true", help="only redraw the figure from the JSON")
     args = ap.parse_args()

@@ -181,7 +181,7 @@ def test_inclined_drop_keeps_the_young_angle_against_the_plane_normal(theta):
     s1w, s2w = ANGLE_TENSIONS[theta]
     scene = inclined_drop(incline=30.0, start="cap", sigma_1w=s1w, sigma_2w=s2w, dx=1 / 20, box_width=2.4,
                           box_height=2.4)
-    result = sphjax.simulate(scene, 1.0, n_records=4, progress=False, max_density_error=0.3)  # the cut lattice at t = 0
+    result = sphjax.simulate(scene, 1.0, n_records=4, progress=False)  # the default bound allows for the cut lattice's start
     h = result.history
     assert np.all(np.abs(h["contact_angle"] - theta) < 6.0)
     assert np.all(np.abs(np.asarray(h["contact_angles"]) - theta) < 8.0)

@@ -297,8 +297,8 @@ def scene_from_geometry(*, box, dx, periodic=None, walls=None, phases=(), sigma=
                  mirror vectors 2 φ n. Fluid lattice points in the solid (φ >= 0) or not farther
                  than Δx/2 from a wall particle are left out. A wall not aligned with the lattice
                  (curved, inclined) leaves the fluid next to it off the lattice's number density
-                 at the start, which the run's density check (10 δ) may refuse: simulate's
-                 ``max_density_error`` admits it (docs/own-scene.md, "Walls as shapes").
+                 at the start, which the first steps relax (the run's density check allows for
+                 the start's own error; docs/own-scene.md, "Walls as shapes").
     phases       regions of the fluid phases 1..P−1, each a `geometry.Shape` (inside: φ > 0) or
                  a function ``points[N, d] -> bool[N]``; the first region holding a point wins,
                  the rest of the fluid is phase P (P = len(phases) + 1). No phase may be empty.

@@ -109,8 +109,8 @@ def drop_on_cylinder(*, wall_radius=0.5, concave=False, area=0.5, start="cap90",
     rings following the circle, `geometry.wall_particles`).
 
     The lattice, cut by the circle, leaves fluid particles closer to it than Δx/2, whose summation
-    density at t = 0 can exceed `simulate`'s default failure bound (10 δ): run with a larger
-    ``max_density_error`` (experiments/curved_walls.py uses 0.3).
+    density at t = 0 is off by up to ~20 %; the first steps relax it (`simulate`'s density check
+    allows for the start's own error, `failures.Limits.density_bound`).
 
     ``info``: "area", "n_drop", "young_angle" (degrees), "theory" (`theory.drop_on_circle` of the
     lattice area), "start_theory" (the start's lens), "wall_centre", "wall_radius", "concave",

@@ -119,8 +119,8 @@ def inclined_drop(*, incline=0.0, width=1.0, height=0.5, start="rectangle", box_
     `geometry.wall_particles`).
 
     At α ≠ 0 the lattice, cut by the wall, leaves fluid particles closer to it than Δx/2, whose
-    summation density at t = 0 can exceed `simulate`'s default failure bound (10 δ): run with a
-    larger ``max_density_error`` (experiments/curved_walls.py uses 0.3).
+    summation density at t = 0 is off by up to ~20 %; the first steps relax it (`simulate`'s
+    density check allows for the start's own error, `failures.Limits.density_bound`).
 
     ``info``: "area", "n_drop", "young_angle" (degrees), "theory" (`theory.circular_cap` of the
     lattice area: the equilibrium in the wall's frame), "incline", "foot", "tangent", "normal",
