@@ -358,3 +358,178 @@ def hydrostatic_pressure(y, rho, g, height, chi=0.0):
     rho, g = _non_negative("rho", rho), _non_negative("g", g)
     p = rho * g * (float(height) - np.asarray(y, dtype=float)) + float(chi)
     return float(p) if p.ndim == 0 else p
+
+
+# ----------------------------------------------------------------------------- capillary rise in a 2-D slot
+#
+# A slot of width d between two vertical plates at x = ±d/2 dips into a reservoir of liquid
+# (phase 1) under an ambient (phase 2); y is the height above the far, flat reservoir level and
+# l_c² = σ/(Δρ g), Δρ = ρ_liquid − ρ_ambient. θ is measured inside the liquid, so the meniscus
+# leaves each wall with the tangent angle ψ_w = 90° − θ from the horizontal (rising for θ < 90°).
+
+
+def capillary_rise_area(sigma, theta_deg, delta_rho, g):
+    """Liquid area per unit depth raised in a 2-D slot above the reservoir level.
+
+    A = 2 σ cos θ/(Δρ g) = 2 l_c² cos θ: the weight Δρ g A of the raised liquid balances the
+    vertical pull σ cos θ of the interface at each of the two walls, whatever the slot width and
+    the meniscus' shape. Negative for θ > 90° (a depression). Units: length².
+    """
+    sigma, delta_rho, g = _positive("sigma", sigma), _positive("delta_rho", delta_rho), _positive("g", g)
+    return 2.0 * sigma * math.cos(_angle(theta_deg)) / (delta_rho * g)
+
+
+def _half_meniscus(y0, psi_w, lc2, n):
+    """Half the symmetric meniscus of centre height y0 > 0 (rising, ψ from 0 to ψ_w > 0).
+
+    With the tangent angle ψ as the independent variable, dψ/ds = κ = y/l_c² gives
+    dx/dψ = l_c² cos ψ/y, dy/dψ = l_c² sin ψ/y and the area under the curve dA/dψ = y dx/dψ.
+    Returns the `solve_ivp` solution (state x, y, A) on ``n`` ψ points.
+    """
+    def rhs(psi, u):
+        return [lc2 * math.cos(psi) / u[1], lc2 * math.sin(psi) / u[1], lc2 * math.cos(psi)]
+
+    return integrate.solve_ivp(rhs, (0.0, psi_w), [0.0, y0, 0.0], t_eval=np.linspace(0.0, psi_w, n),
+                               rtol=1e-11, atol=1e-14 * max(1.0, y0), method="DOP853")
+
+
+def slot_meniscus(gap, theta_deg, sigma, delta_rho, g, n=201):
+    """The static meniscus y(x) in a 2-D slot of width d = ``gap`` (Young–Laplace with gravity).
+
+    σ κ = Δρ g y, κ = y''/(1 + y'²)^(3/2), y(±d/2) meeting the walls at θ: y'(d/2) = cot θ,
+    y'(0) = 0. Solved in the tangent angle ψ (`_half_meniscus`, scipy ``solve_ivp``) from the
+    centre height y0, which is found by shooting (Brent on ln |y0|) so that the profile reaches
+    the wall, x(ψ_w) = d/2; θ > 90° is the mirror image y → −y of 180° − θ, θ = 90° is flat.
+    First integral (a check): y_w² = y0² + 2 l_c² (1 − sin θ). The area ∫ y dx equals
+    `capillary_rise_area` (force balance); Bo = d²/l_c² → 0 gives the circular arc of radius
+    d/(2 cos θ), Bo → ∞ the single-plate wall height l_c (2(1 − sin θ))^½ with y0 → 0.
+
+    Returns {"x": [n] from −d/2 to d/2, "y": [n] (numpy), "centre_height": y0, "wall_height":
+    y_w, "area": A (from the integrated profile), "mean_height": A/d, "capillary_length": l_c,
+    "bond": Bo}.
+    """
+    gap = _positive("gap", gap)
+    theta = _angle(theta_deg)
+    lc2 = _positive("sigma", sigma) / (_positive("delta_rho", delta_rho) * _positive("g", g))
+    n = int(n)
+    if n < 3 or n % 2 == 0:
+        raise ValueError(f"n must be an odd integer >= 3 (a point at the centre), got {n}")
+    info = {"capillary_length": math.sqrt(lc2), "bond": gap**2 / lc2}
+    sign, psi_w = (1.0, math.pi / 2 - theta) if theta < math.pi / 2 else (-1.0, theta - math.pi / 2)
+    half = (n + 1) // 2
+    if psi_w == 0.0:
+        x = np.linspace(-gap / 2, gap / 2, n)
+        return {"x": x, "y": np.zeros(n), "centre_height": 0.0, "wall_height": 0.0, "area": 0.0,
+                "mean_height": 0.0, **info}
+
+    def miss(log_y0):  # x at the wall angle minus d/2; decreases as y0 grows
+        return _half_meniscus(math.exp(log_y0), psi_w, lc2, 2).y[0, -1] - gap / 2
+
+    # x(ψ_w) <= l_c² sin ψ_w/y0 brackets from above; the small-Bond (Jurin) height 2 l_c² sin ψ_w/d
+    # from below, then step down (x → ∞ as y0 → 0)
+    hi = math.log(2.0 * lc2 * math.sin(psi_w) / gap)
+    lo = hi - 1.0
+    while miss(lo) < 0.0:
+        lo -= 2.0 * (hi - lo)
+        if lo < -700.0:
+            raise RuntimeError("slot_meniscus: could not bracket the centre height")
+    y0 = math.exp(optimize.brentq(miss, lo, hi, xtol=1e-14, rtol=1e-14, maxiter=200))
+    sol = _half_meniscus(y0, psi_w, lc2, half)
+    xh, yh, ah = sol.y
+    x = np.concatenate([-xh[::-1], xh[1:]])
+    y = sign * np.concatenate([yh[::-1], yh[1:]])
+    area = sign * 2.0 * ah[-1]
+    return {"x": x, "y": y, "centre_height": sign * y0, "wall_height": sign * yh[-1], "area": area,
+            "mean_height": area / gap, **info}
+
+
+def _times(t):
+    t = np.asarray(t, dtype=float)
+    if t.ndim != 1 or t.size == 0 or not np.all(np.isfinite(t)) or np.any(t < 0.0) or np.any(np.diff(t) < 0.0):
+        raise ValueError("t must be a non-empty 1-D array of finite times >= 0 in increasing order")
+    return t
+
+
+def bosanquet_slot(t, gap, theta_deg, sigma, rho, eta, g, *, h0=0.0, v0=0.0, depth=0.0, rho_ambient=0.0,
+                   eta_ambient=0.0, length=None):
+    """Rise h(t) of the liquid in a 2-D slot of width d = ``gap`` from Bosanquet's equation.
+
+    The column (per unit depth) reaches ``depth`` D below the reservoir level, where the slot
+    opens, to the mean meniscus height h above it (the raised area over d); the ambient fills
+    the slot above it up to the slot's top, ``length`` L above the level. Both move with the
+    mean speed ḣ in a plane Poiseuille profile (wall shear 12 η ḣ/d² per unit length); the
+    reservoir level stays put and there are no entrance, exit or meniscus losses:
+
+        d/dt[M(h) ḣ] = 2 σ cos θ/d − Δρ g h − 12 [η (D + h) + η_a (L − h)] ḣ/d²,
+        M(h) = ρ (D + h) + ρ_a (L − h),   Δρ = ρ − ρ_a,
+
+    which is Bosanquet's d/dt(ρ h ḣ) = 2σ cos θ/d − ρ g h − 12 η h ḣ/d² for D = 0 and no ambient
+    (ρ_a = η_a = 0, L unused). Limits: the equilibrium h_eq = 2σ cos θ/(Δρ g d) =
+    `capillary_rise_area`/d; without inertia and gravity Lucas–Washburn, (D + h)² grows
+    linearly in t (`lucas_washburn_slot`); without viscosity and gravity from rest, h ḣ ∝ t
+    (constant speed). Integrated with scipy ``solve_ivp`` (state h and M ḣ) from h(0) = ``h0``,
+    ḣ(0) = ``v0``; ValueError if the meniscus leaves the slot (D + h < d/100, or h > L − d/100
+    with an ambient) before the last time. Units: t, lengths, σ, ρ, η, g in one
+    consistent system. Returns h at the times ``t`` (numpy array).
+    """
+    t = _times(t)
+    gap = _positive("gap", gap)
+    cos_theta = math.cos(_angle(theta_deg))
+    sigma, rho, eta = _positive("sigma", sigma), _positive("rho", rho), _positive("eta", eta)
+    g = _non_negative("g", g)
+    depth = _non_negative("depth", depth)
+    rho_a, eta_a = _non_negative("rho_ambient", rho_ambient), _non_negative("eta_ambient", eta_ambient)
+    h0, v0 = float(h0), float(v0)
+    ambient = rho_a > 0.0 or eta_a > 0.0
+    if ambient:
+        if length is None:
+            raise ValueError("length (the slot's top above the reservoir level) is needed with an ambient")
+        length = _positive("length", length)
+        if not h0 < length:
+            raise ValueError(f"h0 must lie below the slot's top, length={length}, got {h0}")
+    else:
+        length = 0.0
+    if not (math.isfinite(h0) and depth + h0 > 0.01 * gap):
+        raise ValueError(f"h0 must be finite and depth + h0 > gap/100 (a column in the slot), got h0={h0}, depth={depth}")
+    if g > 0.0 and not rho > rho_a:
+        raise ValueError(f"rho must exceed rho_ambient under gravity, got rho={rho}, rho_ambient={rho_a}")
+
+    def mass(h):
+        return rho * (depth + h) + rho_a * (length - h)
+
+    def rhs(_, u):
+        h, p = u
+        speed = p / mass(h)
+        friction = 12.0 * (eta * (depth + h) + eta_a * (length - h)) * speed / gap**2
+        return [speed, 2.0 * sigma * cos_theta / gap - (rho - rho_a) * g * h - friction]
+
+    def out_of_slot(_, u):  # the column is shorter than d/100 (the slot's bottom) or, with an ambient, its top
+        bottom = depth + u[0] - 0.01 * gap
+        return min(bottom, length - u[0] - 0.01 * gap) if ambient else bottom
+    out_of_slot.terminal = True
+
+    sol = integrate.solve_ivp(rhs, (0.0, float(t[-1])), [h0, mass(h0) * v0], t_eval=t, rtol=1e-10,
+                              atol=1e-12, method="LSODA", events=out_of_slot)
+    if sol.status == 1:
+        raise ValueError(f"bosanquet_slot: the meniscus leaves the slot at t = {sol.t_events[0][0]:.6g} "
+                         f"(h between -depth = {-depth} and length = {length}, d/100 inside); make depth (or length) larger")
+    if not sol.success:
+        raise RuntimeError(f"bosanquet_slot: the integration failed: {sol.message}")
+    return sol.y[0]
+
+
+def lucas_washburn_slot(t, gap, theta_deg, sigma, eta, *, h0=0.0, depth=0.0):
+    """Lucas–Washburn rise in a 2-D slot: `bosanquet_slot`'s limit without inertia and gravity.
+
+    12 η (D + h) ḣ/d² = 2σ cos θ/d  ⇒  (D + h)² = (D + h0)² + σ cos θ d t/(3 η);
+    returns h(t) (numpy array). Valid for θ < 90° (the square root needs a growing column).
+    """
+    t = _times(t)
+    gap, sigma, eta = _positive("gap", gap), _positive("sigma", sigma), _positive("eta", eta)
+    theta = _angle(theta_deg)
+    if not theta < math.pi / 2:
+        raise ValueError(f"theta_deg must be < 90 degrees for a rise, got {theta_deg}")
+    depth = _non_negative("depth", depth)
+    if not depth + float(h0) >= 0.0:
+        raise ValueError(f"depth + h0 must be >= 0, got h0={h0}, depth={depth}")
+    return np.sqrt((depth + float(h0)) ** 2 + sigma * math.cos(theta) * gap * t / (3.0 * eta)) - depth
