@@ -34,14 +34,16 @@ def _assert_same_scene(a, b):
 # ----------------------------------------------------------------------------- the built-ins
 
 
-def test_channel_particles_are_the_explicit_lattice():
-    """The hydrostatic column's channel (2 × 0.6 at Δx = 1/20, h = 1.2 Δx: ceil(3.6) = 4 wall
-    rows): fluid at ((i+½)Δx, (j+½)Δx) in lattice order, then the floor rows at y = −4Δx + (k+½)Δx
-    and the lid rows at 0.6 + (k+½)Δx; masses ρΔx², mirror vectors (0, 2 d_w) into the fluid;
-    the Domain reaches 3h beyond the wall slabs."""
-    width, depth, hf, rows = 2.0, 0.6, 1.2, 4
+@pytest.mark.parametrize("hf, rows, depth", [(1.2, 4, 0.6), (1.5, 5, 1.2)])
+def test_channel_particles_are_the_explicit_lattice(hf, rows, depth):
+    """The hydrostatic column's channel (2 × depth at Δx = 1/20, h = h_factor Δx: ceil(3 h_factor)
+    wall rows; at 1.5 the outermost row lies exactly 3h deep): fluid at ((i+½)Δx, (j+½)Δx) in
+    lattice order, then the floor rows at y = −rows Δx + (k+½)Δx and the lid rows at
+    depth + (k+½)Δx; masses ρΔx², mirror vectors (0, 2 d_w) into the fluid; the Domain reaches 3h
+    beyond the wall slabs."""
+    width = 2.0
     scene = hydrostatic_column(box_width=width, depth=depth, dx=DX, h_factor=hf, start="uniform", rho=1.5)
-    nx, ny = 40, 12
+    nx, ny = 40, round(depth / DX)
 
     def block(y0, n_rows):
         x, y = np.meshgrid(0.0 + DX * (np.arange(nx) + 0.5), y0 + DX * (np.arange(n_rows) + 0.5), indexing="ij")
@@ -88,6 +90,7 @@ def test_sessile_drop_is_a_scene_from_geometry():
         viscosity=[0.1, 0.1], length=builtin.scales.length, observables=builtin.observables)
     _assert_same_scene(own, builtin)
     assert builtin.info["n_drop"] == int(np.sum(np.asarray(own.particles.phase) == 0))
+    np.testing.assert_array_equal(np.asarray(builtin.params.sigma), [[0.0, 1.0, 1.0], [1.0, 0.0, 0.5], [1.0, 0.5, 0.0]])
 
 
 def test_hydrostatic_column_is_a_scene_from_geometry():
@@ -140,10 +143,11 @@ def test_disc_wall_masses_are_density_times_wall_volume(fibre_scene):
 
 
 def test_a_pipe_reaches_out_of_the_box():
-    """Fluid inside a pipe (~Disc, R = 0.4) in the closed box [0, 1)²: the fluid is the disc,
-    π R² to within a quarter cell per unit perimeter; the wall rings lie outside r = R and beyond
-    the box, and the Domain holds them with a margin of 3h."""
-    scene = scene_from_geometry(box=((0.0, 0.0), (1.0, 1.0)), dx=DX, walls=~Disc((0.5, 0.5), 0.4))
+    """One fluid under gravity inside a pipe (~Disc, R = 0.4) in the closed box [0, 1)²: the fluid
+    is the disc, π R² to within a quarter cell per unit perimeter; the wall rings lie outside
+    r = R and beyond the box, and the Domain holds them with a margin of 3h."""
+    scene = scene_from_geometry(box=((0.0, 0.0), (1.0, 1.0)), dx=DX, walls=~Disc((0.5, 0.5), 0.4),
+                                gravity=(0.0, -1.0), height=0.8)
     x, is_wall = np.asarray(scene.state.position), np.asarray(scene.particles.is_wall)
     r = np.linalg.norm(x - 0.5, axis=1)
     assert abs(np.sum(~is_wall) * DX**2 - math.pi * 0.4**2) < 0.25 * 2 * math.pi * 0.4 * DX
@@ -184,6 +188,7 @@ GOOD = dict(box=((0.0, 0.0), (1.0, 1.0)), dx=DX, periodic=(True, True), phases=(
     (dict(walls=Plane((0.0, 2.0), (0.0, 1.0)), phases=()), "no fluid particle: the walls fill the box"),
     (dict(h_factor=0.0), "h_factor must be > 0"),
     (dict(kernel="gauss"), "kernel must be one of"),
+    (dict(phases=()), "nothing sets the sound speed"),
 ])
 def test_bad_input_names_the_parameter(change, match):
     with pytest.raises((ValueError, TypeError), match=match):
