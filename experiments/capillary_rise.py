@@ -51,6 +51,7 @@ from sphjax.scenes.capillary import capillary_rise
 OUT = pathlib.Path(__file__).parent / "results" / "capillary_rise.json"
 GAP = 0.5
 TENSIONS = {60: (0.5, 1.0), 120: (1.0, 0.5)}  # (σ¹ʷ, σ²ʷ), σ¹² = 1
+WALL_MARGIN = 0.5  # tolerated depth (in dx) in a wall: particles grazing the plates' square corners dip into them
 
 
 def _whole(length: float, dx: float) -> float:
@@ -81,7 +82,8 @@ def run_case(theta: int, bond: float, inv_dx: int, t_end: float, start: str, arg
         eta_liquid=args.eta_liquid, eta_ambient=args.eta_ambient, sound_speed=args.sound_speed)
     started = time.time()
     try:
-        result = sphjax.simulate(scene, t_end, n_records=args.records, observables=meniscus.OBSERVABLES, progress=False)
+        result = sphjax.simulate(scene, t_end, n_records=args.records, observables=meniscus.OBSERVABLES, progress=False,
+                                 limits=sphjax.failures.Limits(wall_margin=WALL_MARGIN))
         failed = None
     except sphjax.SimulationError as err:
         result, failed = err.result, str(err)
@@ -90,28 +92,29 @@ def run_case(theta: int, bond: float, inv_dx: int, t_end: float, start: str, arg
     t = np.asarray(h["t"])
     late = t >= 0.75 * t[-1]
     ref = scene.info["theory"]
-    angles = np.asarray(h["meniscus_angles"])
+    angles, area = np.asarray(h["meniscus_angles"]), np.asarray(h["raised_area"])
     bos = dict(ref["bosanquet"])
     args_b = [bos.pop(k) for k in ("gap", "theta_deg", "sigma", "rho", "eta", "g")]
     h0 = ref["mean_height"] if start == "meniscus" else 0.0
     t_theory = np.linspace(0.0, float(t[-1]), 200)
     bosanquet = theory.bosanquet_slot(t_theory, *args_b, h0=h0, **bos)
-    washburn = (theory.lucas_washburn_slot(t_theory, args_b[0], theta, 1.0, args.eta_liquid, h0=h0, depth=box["immersion"])
-                if theta < 90 else None)
+    washburn = (theory.lucas_washburn_slot(t_theory, args_b[0], theta, 1.0, args.eta_liquid, h0=h0,
+                                           depth=box["immersion"]) if theta < 90 else None)
 
     def r(v, n=5):
         return np.round(np.asarray(v, dtype=float), n).tolist()
 
     return {"theta": theta, "bond": bond, "dx": 1.0 / inv_dx, "start": start, "t_end": float(t[-1]), "failed": failed,
             "box": box, "g": scene.info["g"], "capillary_length": scene.info["capillary_length"],
-            "area": float(np.mean(np.asarray(h["raised_area"])[late])), "area_std": float(np.std(np.asarray(h["raised_area"])[late])),
+            "area": float(np.mean(area[late])), "area_std": float(np.std(area[late])),
             "area_theory": ref["area"], "rise_height": float(np.mean(np.asarray(h["rise_height"])[late])),
             "rise_height_theory": ref["rise_height"], "angles": r(np.mean(angles[late], axis=0), 3),
             "angles_std": r(np.std(angles[late], axis=0), 3), "t_settle_bosanquet": scene.info["t_end"],
             "n_particles": int(scene.particles.n), "steps": result.stats["steps"], "wall_time_s": round(wall, 1),
-            "history": {"t": r(t), "mean_height": r(np.asarray(h["raised_area"]) / GAP), "level": r(h["reservoir_level"]),
+            "history": {"t": r(t), "mean_height": r(area / GAP), "level": r(h["reservoir_level"]),
                         "rise_height": r(h["rise_height"]), "angles": r(angles, 2)},
-            "bosanquet": {"t": r(t_theory), "h": r(bosanquet), "lucas_washburn": None if washburn is None else r(washburn)}}
+            "bosanquet": {"t": r(t_theory), "h": r(bosanquet),
+                          "lucas_washburn": None if washburn is None else r(washburn)}}
 
 
 def plot(data: dict, out: pathlib.Path):
@@ -140,8 +143,8 @@ def plot(data: dict, out: pathlib.Path):
 
     fig, ax = plt.subplots(figsize=(6, 4))
     for c in cases:
-        line, = ax.plot(c["history"]["t"], c["history"]["mean_height"], label=f"SPH θ = {c['theta']}°, Bo = {c['bond']}, "
-                        f"1/{round(1 / c['dx'])}")
+        label = f"SPH θ = {c['theta']}°, Bo = {c['bond']}, 1/{round(1 / c['dx'])}"
+        line, = ax.plot(c["history"]["t"], c["history"]["mean_height"], label=label)
         ax.plot(c["bosanquet"]["t"], c["bosanquet"]["h"], "--", color=line.get_color(), lw=1)
         if c["bosanquet"]["lucas_washburn"] is not None:
             ax.plot(c["bosanquet"]["t"], c["bosanquet"]["lucas_washburn"], ":", color=line.get_color(), lw=1)
@@ -173,7 +176,8 @@ def main():
     data = json.loads(out.read_text()) if out.exists() else {"cases": []}
     if args.plot:
         return plot(data, out)
-    data["machine"] = f"{platform.processor() or platform.machine()}, {platform.system()}, {jax.devices()[0].device_kind}"
+    machine = platform.processor() or platform.machine()
+    data["machine"] = f"{machine}, {platform.system()}, {jax.devices()[0].device_kind}"
     for inv in args.dx:
         for theta in args.angles:
             for bond in args.bonds:

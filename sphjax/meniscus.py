@@ -77,7 +77,8 @@ def column_heights(state: State, scene: Scene, edges):
     slot = _slot(scene)
     x, volume = _liquid(state, scene)
     edges = np.asarray(edges, dtype=float)
-    areas = jnp.stack([_band_area(x, volume, lo, hi, None, above=slot["reference"]) for lo, hi in zip(edges[:-1], edges[1:])])
+    areas = jnp.stack([_band_area(x, volume, lo, hi, None, above=slot["reference"])
+                       for lo, hi in zip(edges[:-1], edges[1:])])
     return slot["reference"] + areas / jnp.asarray(np.diff(edges), areas.dtype)
 
 

@@ -135,7 +135,9 @@ def test_coarse_run_keeps_the_raised_area(theta, sigmas):
                            eta_ambient=0.05, sound_speed=30.0)
     g = float(-scene.params.gravity[1])
     expected = 2 * 1.0 * math.cos(math.radians(theta)) / (0.5 * g)  # 2σ cos θ/(Δρ g)
-    result = sphjax.simulate(scene, t_end=0.5, n_records=5, observables=meniscus.OBSERVABLES, progress=False)
+    # the plates' square ends: a particle grazing a corner may dip a fraction of Δx into it
+    result = sphjax.simulate(scene, t_end=0.5, n_records=5, observables=meniscus.OBSERVABLES, progress=False,
+                             limits=sphjax.failures.Limits(wall_margin=0.5))
     area = np.asarray(result.history["raised_area"])[-3:]
     assert np.all(np.sign(area) == np.sign(math.cos(math.radians(theta))))
     # within 30%: a lost cos θ (a factor 2 at these angles) or a flipped sign fails

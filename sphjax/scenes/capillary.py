@@ -89,7 +89,8 @@ def capillary_rise(*, gap=0.5, bond=0.5, sigma_12=D.SIGMA, sigma_1w=0.5, sigma_2
                  liquid in the slot, the reservoir flat (its menisci at the plates' outer faces form
                  during the run and lower the level a little).
     The other parameters are those of `sessile_drop`; the sound-speed rule uses the length d and
-    the hydrostatic height H.
+    the hydrostatic height H. The plates' ends are square: a particle grazing a corner may dip a
+    fraction of dx into it, so run with ``limits=failures.Limits(wall_margin=0.5)``.
 
     ``info``: "young_angle" (degrees), "g", "bond", "capillary_length", "start", "t_end" (when
     `theory.bosanquet_slot` from the flat start stays within 5% of its equilibrium),
@@ -136,11 +137,11 @@ def capillary_rise(*, gap=0.5, bond=0.5, sigma_12=D.SIGMA, sigma_1w=0.5, sigma_2
     area = theory.capillary_rise_area(sigma_12, young, delta_rho, g)
     bottom, top = level - immersion, box_height - top_gap
     if bottom < 2.0 * cutoff - 1e-9 * dx:
-        raise ValueError(f"{name}: level - immersion = {bottom:.4g} (the plates' bottom) must leave 6h = {2 * cutoff:.4g} "
-                         f"of liquid under the plates")
+        raise ValueError(f"{name}: level - immersion = {bottom:.4g} (the plates' bottom) must leave 6h = "
+                         f"{2 * cutoff:.4g} of liquid under the plates")
     if top_gap < 2.0 * cutoff - 1e-9 * dx:
-        raise ValueError(f"{name}: top_gap={top_gap} must be at least 6h = {2 * cutoff:.4g} (the ambient leaves the slot "
-                         f"through it)")
+        raise ValueError(f"{name}: top_gap={top_gap} must be at least 6h = {2 * cutoff:.4g} (the ambient leaves the "
+                         f"slot through it)")
     lowest, highest = level + min(0.0, meniscus["wall_height"]), level + max(0.0, meniscus["wall_height"])
     if lowest - bottom < cutoff:
         raise ValueError(f"{name}: immersion={immersion} must exceed the meniscus' depression at the plates "
@@ -154,8 +155,8 @@ def capillary_rise(*, gap=0.5, bond=0.5, sigma_12=D.SIGMA, sigma_1w=0.5, sigma_2
     margin = min(2.0 * lc, 0.5 * outer)
     far_width = dx * math.floor(2.0 * (outer - margin) / dx + 1e-9)
     if far_width < 2.0 * dx:
-        raise ValueError(f"{name}: box_width={box_width} leaves no reservoir beside the plates to measure the level in; "
-                         f"make it larger than gap + 2 plate_thickness + 4 dx")
+        raise ValueError(f"{name}: box_width={box_width} leaves no reservoir beside the plates to measure the level "
+                         f"in; make it larger than gap + 2 plate_thickness + 4 dx")
     far = (centre + 0.5 * box_width) % box_width
 
     plates = (Box((left - thickness, bottom), (left, top)), Box((right, bottom), (right + thickness, top)))
