@@ -25,7 +25,7 @@ Writes experiments/results/capillary_rise.json (compact) and, with the cases it 
 results/capillary_rise.png (area and angles against Bo) and results/capillary_rise_curve.png
 (h(t) beside Bosanquet); ``--plot`` redraws them from the JSON.
 
-    python experiments/capillary_rise.py --dx 30 --angles 60 120 --bonds 0.25 0.5 1 --t-end 12
+    python experiments/capillary_rise.py --dx 30 --angles 60 120 --bonds 0.25 0.5 1
     python experiments/capillary_rise.py --dx 20 --angles 60 --bonds 1 --t-end 0.02 --out /tmp/cap.json  # smoke
     python experiments/capillary_rise.py --plot
 """
@@ -51,6 +51,7 @@ from sphjax.scenes.capillary import capillary_rise
 OUT = pathlib.Path(__file__).parent / "results" / "capillary_rise.json"
 GAP = 0.5
 TENSIONS = {60: (0.5, 1.0), 120: (1.0, 0.5)}  # (σ¹ʷ, σ²ʷ), σ¹² = 1
+T_END_FACTOR = 2.0  # default run length: this many times Bosanquet's settling time (the rise in SPH is slower)
 WALL_MARGIN = 0.5  # tolerated depth (in dx) in a wall: particles grazing the plates' square corners dip into them
 
 
@@ -80,6 +81,7 @@ def run_case(theta: int, bond: float, inv_dx: int, t_end: float, start: str, arg
     scene = capillary_rise(
         **box, sigma_1w=s1w, sigma_2w=s2w, start=start, rho_liquid=args.rho_liquid, rho_ambient=args.rho_ambient,
         eta_liquid=args.eta_liquid, eta_ambient=args.eta_ambient, sound_speed=args.sound_speed)
+    t_end = T_END_FACTOR * scene.info["t_end"] if t_end is None else t_end
     started = time.time()
     try:
         result = sphjax.simulate(scene, t_end, n_records=args.records, observables=meniscus.OBSERVABLES, progress=False,
@@ -162,7 +164,8 @@ def main():
     ap.add_argument("--angles", type=int, nargs="+", default=[60, 120], choices=sorted(TENSIONS))
     ap.add_argument("--bonds", type=float, nargs="+", default=[0.25, 0.5, 1.0], help="Bond numbers in [0.1, 1]")
     ap.add_argument("--start", default="flat", choices=["flat", "meniscus"])
-    ap.add_argument("--t-end", type=float, default=12.0)
+    ap.add_argument("--t-end", type=float, default=None,
+                    help=f"None: {T_END_FACTOR} x the scene's info['t_end'] (Bosanquet's settling time)")
     ap.add_argument("--records", type=int, default=60)
     ap.add_argument("--rho-liquid", type=float, default=1.0)
     ap.add_argument("--rho-ambient", type=float, default=0.1)
