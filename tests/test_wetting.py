@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import sphjax
-from sphjax import theory
+from sphjax import geometry, theory
 from sphjax.neighbours import NeighbourSearch, pair_geometry
 from sphjax.physics import density, forces, walls
 from sphjax.physics.contact_line import image_colour, image_phase
@@ -39,7 +39,7 @@ def test_sessile_drop_defaults():
     assert s.info["area"] == pytest.approx(0.5)
     assert s.info["young_angle"] == pytest.approx(90.0)
     assert s.info["theory"]["R"] == pytest.approx(0.56419, abs=1e-5)
-    assert s.walls.planes[0].point == (0.0, 0.0) and s.info["centre_x"] == pytest.approx(1.0)
+    assert geometry.components(s.walls)[0].point == (0.0, 0.0) and s.info["centre_x"] == pytest.approx(1.0)
     assert s.observables == ("contact_angle", "drop_height", "base_width")
     assert not {"wall_y", "lid_y", "observables", "dt_stable", "sound_speed"} & set(s.info)  # typed fields now
     assert np.all(phase[wall] == 2) and np.all(np.asarray(s.state.velocity) == 0)
@@ -116,7 +116,7 @@ def test_the_hexagonal_sessile_drop_is_one_lattice_of_fluid_and_walls(h_factor):
     d = x[:, None] - x[None]
     d[..., 0] -= width * np.round(d[..., 0] / width)
     r = np.sort(np.linalg.norm(d, axis=-1), axis=1)[:, 1:7]
-    interior = np.abs(x[:, 1] - s.walls.planes[1].point[1] / 2) < s.walls.planes[1].point[1] / 2 + (s.info["wall_rows"] - 1.5) * a
+    interior = np.abs(x[:, 1] - geometry.components(s.walls)[1].point[1] / 2) < geometry.components(s.walls)[1].point[1] / 2 + (s.info["wall_rows"] - 1.5) * a
     np.testing.assert_allclose(r[interior], a, rtol=1e-9)
     assert width / a == pytest.approx(round(width / a), abs=1e-9)
     s_row = a * math.sqrt(3) / 2
