@@ -10,6 +10,7 @@ import numpy as np
 
 from .drop_shape import (base_width, contact_angle, contact_angle_simple, contact_angles, drop_height,  # noqa: F401
                          wetted_length)
+from . import meniscus
 from .model import Model, Params, Particles, Scene, State
 from .neighbours import displacement_fn
 from .shape_fit import young_laplace_angle  # noqa: F401  (host-side: the angle of a drop under gravity)
@@ -94,4 +95,4 @@ def spurious_current(state: State, scene: Scene):
 # Shape observables a scene can ask `simulate` to record (`Scene.observables` names them): each
 # is ``fn(state, scene) -> array``, jittable. A stored run names them, so `resume` finds them here.
 SHAPE_OBSERVABLES = {"contact_angle": contact_angle, "contact_angles": contact_angles, "wetted_length": wetted_length,
-                     "drop_height": drop_height, "base_width": base_width}
+                     "drop_height": drop_height, "base_width": base_width, **meniscus.OBSERVABLES}

@@ -127,6 +127,7 @@ def test_angles_tell_rise_from_depression_and_flat():
 
 
 @pytest.mark.slow
+@pytest.mark.validation
 @pytest.mark.parametrize("theta, sigmas", [(60.0, (0.5, 1.0)), (120.0, (1.0, 0.5))])
 def test_coarse_run_keeps_the_raised_area(theta, sigmas):
     # Δx = 1/20, the slot 10 particles wide, from the theory's meniscus; t = 0.5 (the column's

@@ -173,6 +173,7 @@ def test_cap_start_measures_the_young_angle_against_the_local_normal(builder, kw
 
 
 @pytest.mark.slow
+@pytest.mark.validation
 @pytest.mark.parametrize("theta", [60.0])
 def test_inclined_drop_keeps_the_young_angle_against_the_plane_normal(theta):
     """A 60° cap on a wall at 30°, Δx = 1/20, started at rest: its angle against the plane's normal

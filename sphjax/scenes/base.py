@@ -103,7 +103,7 @@ def wall_mirror_from_distance(wall_position, signed_distance) -> np.ndarray:
     a wall particle (it is not inside the solid) or |∇φ| is not 1 there (φ is no distance).
     """
     import jax
-    x = np.asarray(_as_floats("wall_position", wall_position))
+    x = np.asarray(as_floats("wall_position", wall_position))
     if x.ndim != 2:
         raise ValueError(f"wall_position must have shape [N_w, d], got {list(x.shape)}")
     phi, grad = (np.asarray(a) for a in jax.vmap(jax.value_and_grad(signed_distance))(jnp.asarray(x)))
@@ -123,7 +123,7 @@ def wall_mirror_from_distance(wall_position, signed_distance) -> np.ndarray:
     return -2.0 * phi[:, None] * grad
 
 
-def _as_floats(name: str, v) -> np.ndarray:
+def as_floats(name: str, v) -> np.ndarray:
     if isinstance(v, (str, bytes, bool, np.bool_)) or (isinstance(v, (list, tuple)) and
                                                       any(isinstance(e, (str, bytes, bool)) for e in v)):
         raise TypeError(f"{name} must be a number, got {v!r}")
@@ -139,7 +139,7 @@ def require_positive(**values):
     for name, v in values.items():
         if v is None:
             continue
-        arr = _as_floats(name, v)
+        arr = as_floats(name, v)
         if not np.all(np.isfinite(arr)) or not np.all(arr > 0):
             raise ValueError(f"{name} must be > 0 (and finite), got {v}")
 
@@ -148,7 +148,7 @@ def require_range(name: str, value, lo=None, hi=None):
     """Raise ValueError unless lo <= value <= hi (TypeError if not a number); None is skipped."""
     if value is None:
         return
-    arr = _as_floats(name, value)
+    arr = as_floats(name, value)
     if not np.all(np.isfinite(arr)) or (lo is not None and not np.all(arr >= lo)) or (hi is not None and not np.all(arr <= hi)):
         raise ValueError(f"{name} must lie in [{lo if lo is not None else '-inf'}, "
                          f"{hi if hi is not None else 'inf'}], got {value}")
@@ -198,13 +198,13 @@ def assemble(*, name: str, kwargs: dict | None = None, position, phase, is_wall,
     require_range("chi", chi, lo=0.0)
     require_range("chi_factor", chi_factor, lo=0.0)
     require_range("height", height, lo=0.0)
-    rho0, eta = list(np.atleast_1d(_as_floats("rho0", rho0))), list(np.atleast_1d(_as_floats("eta", eta)))
+    rho0, eta = list(np.atleast_1d(as_floats("rho0", rho0))), list(np.atleast_1d(as_floats("eta", eta)))
     dim, P = domain.dim, len(rho0)
     if len(eta) != P:
         raise ValueError(f"eta must have one viscosity per phase ({P}), got {len(eta)}")
-    sigma = np.asarray(_as_floats("sigma", sigma))
+    sigma = np.asarray(as_floats("sigma", sigma))
     validation.check_sigma(sigma, P, "sigma")
-    g = _as_floats("gravity", gravity)
+    g = as_floats("gravity", gravity)
     if g.shape != (dim,) or not np.isfinite(g).all():
         raise ValueError(f"gravity must be {dim} finite numbers, got {gravity}")
     phase = np.asarray(phase)
@@ -246,7 +246,7 @@ def assemble(*, name: str, kwargs: dict | None = None, position, phase, is_wall,
     ftype = jnp.float64 if dtype == "float64" else jnp.float32
     rho_of = np.where(is_wall, rho0[0], np.asarray(rho0)[np.clip(phase, 0, P - 1)])
     n_w = int(is_wall.sum())
-    wall_weight = np.ones(n_w) if wall_weight is None else np.asarray(_as_floats("wall_weight", wall_weight))
+    wall_weight = np.ones(n_w) if wall_weight is None else np.asarray(as_floats("wall_weight", wall_weight))
     if wall_weight.shape != (n_w,) or not np.all(np.isfinite(wall_weight)) or not np.all(wall_weight > 0):
         raise ValueError(f"wall_weight must be {n_w} finite numbers > 0, one per wall particle, got shape "
                          f"{list(wall_weight.shape)}")
@@ -261,7 +261,7 @@ def assemble(*, name: str, kwargs: dict | None = None, position, phase, is_wall,
                   acceleration=jnp.zeros((n, dim), ftype), density=jnp.asarray(rho_of, ftype),
                   pressure=jnp.full((n,), chi, ftype), time=jnp.zeros((), ftype))
     if wall_mirror is not None:
-        wall_mirror = np.asarray(_as_floats("wall_mirror", wall_mirror))
+        wall_mirror = np.asarray(as_floats("wall_mirror", wall_mirror))
     elif walls is not None and has_walls:  # 2 φ(x_w) n(x_w): the mirror points of the geometry
         x_w = jnp.asarray(position[is_wall])
         wall_mirror = np.asarray(2.0 * walls.signed_distance(x_w)[:, None] * walls.normal(x_w))

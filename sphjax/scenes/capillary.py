@@ -19,14 +19,14 @@ import math
 
 import numpy as np
 
-from .. import theory
+from .. import meniscus, theory
 from ..geometry import Box, Plane
 from ..model import CONTACT_LINE_TREATMENTS
 from . import defaults as D
 from .base import check_choice, check_dtype, require_positive, scene_builder
 from .channel import cells
 from .custom import scene_from_geometry
-from .wetting import _validate_sigmas
+from .wetting import check_wall_tensions
 
 __all__ = ["capillary_rise", "START_SHAPES"]
 
@@ -102,11 +102,11 @@ def capillary_rise(*, gap=0.5, bond=0.5, sigma_12=D.SIGMA, sigma_1w=0.5, sigma_2
     (`theory.slot_meniscus`, whose profile is "meniscus": {x, y}); outer_wall_height: the single
     plate's l_c (2(1 − sin θ))^½ with the sign of cos θ; bosanquet: the keyword arguments of
     `theory.bosanquet_slot` for this slot, its mean height h above the level). Runs record the
-    observables of `sphjax.meniscus` when given ``observables=meniscus.OBSERVABLES``.
+    observables of `sphjax.meniscus` (raised_area, rise_height, meniscus_angles, reservoir_level).
     """
     kw = dict(locals())
     name = "capillary_rise"
-    young = _validate_sigmas(name, sigma_12, sigma_1w, sigma_2w)
+    young = check_wall_tensions(name, sigma_12, sigma_1w, sigma_2w)
     require_positive(gap=gap, bond=bond, rho_liquid=rho_liquid, rho_ambient=rho_ambient, eta_liquid=eta_liquid,
                      eta_ambient=eta_ambient, box_width=box_width, box_height=box_height, level=level,
                      immersion=immersion, top_gap=top_gap, plate_thickness=plate_thickness, dx=dx, h_factor=h_factor,
@@ -181,6 +181,6 @@ def capillary_rise(*, gap=0.5, bond=0.5, sigma_12=D.SIGMA, sigma_1w=0.5, sigma_2
         viscosity=(eta_liquid, eta_ambient), gravity=(0.0, -g), h_factor=h_factor, length=gap, height=box_height,
         contact_line=contact_line, no_slip=no_slip, kernel=kernel, dtype=dtype, dt=dt, dt_factor=dt_factor, chi=chi,
         chi_factor=chi_factor, sound_speed=sound_speed, delta=delta, allow_unstable_dt=allow_unstable_dt,
-        name=name, info=info)
+        name=name, info=info, observables=tuple(meniscus.OBSERVABLES))
     scene.info["kwargs"] = kw
     return scene

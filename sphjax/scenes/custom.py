@@ -22,7 +22,7 @@ import numpy as np
 from .. import geometry
 from ..model import Domain, Scene, sigma_indices
 from . import defaults as D
-from .base import _as_floats, assemble, require_positive, require_range, scene_builder, sigma_matrix
+from .base import as_floats, assemble, require_positive, require_range, scene_builder, sigma_matrix
 
 __all__ = ["GeometryParticles", "particles_from_geometry", "scene_from_particles", "scene_from_geometry"]
 
@@ -39,7 +39,7 @@ class GeometryParticles(NamedTuple):
 def _box(box) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """``box = (lo, hi)`` as two tuples of d finite floats with lo < hi (ValueError naming box)."""
     try:
-        lo, hi = (tuple(float(v) for v in _as_floats("box", corner).ravel()) for corner in box)
+        lo, hi = (tuple(float(v) for v in as_floats("box", corner).ravel()) for corner in box)
         ok = len(lo) == len(hi) >= 1 and np.ndim(box[0]) == np.ndim(box[1]) == 1
     except (TypeError, ValueError):
         ok = False
@@ -187,9 +187,9 @@ def _phase_of(fluid: np.ndarray, phases, dx: float) -> np.ndarray:
 def _per_phase(name: str, value, n_phases: int, default: float) -> list[float]:
     """One positive number per phase: None -> ``default`` for each, a number -> it for each."""
     values = [default] * n_phases if value is None else value
-    if np.ndim(_as_floats(name, values)) == 0:
+    if np.ndim(as_floats(name, values)) == 0:
         values = [values] * n_phases
-    values = list(np.atleast_1d(_as_floats(name, values)))
+    values = list(np.atleast_1d(as_floats(name, values)))
     if len(values) != n_phases:
         raise ValueError(f"{name} must have one value per phase ({n_phases}: the {n_phases - 1} regions of phases and "
                          f"the rest), got {len(values)}")
@@ -236,11 +236,11 @@ def scene_from_particles(*, fluid, domain: Domain, dx: float, wall=None, wall_we
     The other arguments are those of `scene_from_geometry`; ``kwargs`` is stored as
     ``info["kwargs"]`` (None: empty).
     """
-    fluid = np.asarray(_as_floats("fluid", fluid))
+    fluid = np.asarray(as_floats("fluid", fluid))
     dim = domain.dim
     if fluid.ndim != 2 or fluid.shape[1] != dim:
         raise ValueError(f"fluid must have shape [N_f, {dim}], got {list(fluid.shape)}")
-    wall = np.zeros((0, dim)) if wall is None else np.asarray(_as_floats("wall", wall))
+    wall = np.zeros((0, dim)) if wall is None else np.asarray(as_floats("wall", wall))
     if wall.ndim != 2 or wall.shape[1] != dim:
         raise ValueError(f"wall must have shape [N_w, {dim}], got {list(wall.shape)}")
     if len(wall) and walls is None:

@@ -24,7 +24,7 @@ from . import defaults as D
 from .base import check_choice, check_dtype, require_positive, require_range, scene_builder
 from .channel import cells
 from .custom import particles_from_geometry, scene_from_particles
-from .wetting import START_SHAPES, _validate_sigmas
+from .wetting import START_SHAPES, check_wall_tensions
 
 __all__ = ["inclined_drop", "CURVED_OBSERVABLES"]
 
@@ -39,7 +39,7 @@ def drop_checks(builder: str, kw: dict) -> float:
                      eta_drop=kw["eta_drop"], eta_ambient=kw["eta_ambient"], delta=kw["delta"])
     check_dtype(kw["dtype"])
     check_choice("contact_line", kw["contact_line"], CONTACT_LINE_TREATMENTS)
-    return _validate_sigmas(builder, kw["sigma_12"], kw["sigma_1w"], kw["sigma_2w"])
+    return check_wall_tensions(builder, kw["sigma_12"], kw["sigma_1w"], kw["sigma_2w"])
 
 
 def drop_scene(name: str, kw: dict, parts, walls, drop, *, length: float, info: dict):

@@ -27,7 +27,7 @@ START_SHAPES = ("rectangle", "tall", "flat", "cap")
 DROP_OBSERVABLES = ("contact_angle", "drop_height", "base_width")  # names in observables.SHAPE_OBSERVABLES a drop run records
 
 
-def _validate_sigmas(builder: str, sigma_12: float, sigma_1w: float, sigma_2w: float) -> float:
+def check_wall_tensions(builder: str, sigma_12: float, sigma_1w: float, sigma_2w: float) -> float:
     """Check the three surface tensions; return the Young angle in degrees (inside the drop)."""
     for name, value in (("sigma_12", sigma_12), ("sigma_1w", sigma_1w), ("sigma_2w", sigma_2w)):
         if isinstance(value, (str, bytes, bool, np.bool_)):
@@ -61,7 +61,7 @@ def _common_checks(builder: str, kw: dict):
     check_dtype(kw["dtype"])
     check_lattice(builder, kw["lattice"])
     check_choice("contact_line", kw["contact_line"], CONTACT_LINE_TREATMENTS)
-    return _validate_sigmas(builder, kw["sigma_12"], kw["sigma_1w"], kw["sigma_2w"])
+    return check_wall_tensions(builder, kw["sigma_12"], kw["sigma_1w"], kw["sigma_2w"])
 
 
 def _assemble_drop(name: str, kw: dict, channel: Channel, drop, *, gravity, length: float, height: float,
