@@ -19,7 +19,8 @@ import math
 
 import numpy as np
 
-from .. import meniscus, theory
+from .. import theory
+from ..meniscus import OBSERVABLES as MENISCUS_OBSERVABLES
 from ..geometry import Box, Plane
 from ..model import CONTACT_LINE_TREATMENTS
 from . import defaults as D
@@ -181,6 +182,6 @@ def capillary_rise(*, gap=0.5, bond=0.5, sigma_12=D.SIGMA, sigma_1w=0.5, sigma_2
         viscosity=(eta_liquid, eta_ambient), gravity=(0.0, -g), h_factor=h_factor, length=gap, height=box_height,
         contact_line=contact_line, no_slip=no_slip, kernel=kernel, dtype=dtype, dt=dt, dt_factor=dt_factor, chi=chi,
         chi_factor=chi_factor, sound_speed=sound_speed, delta=delta, allow_unstable_dt=allow_unstable_dt,
-        name=name, info=info, observables=tuple(meniscus.OBSERVABLES))
+        name=name, info=info, observables=tuple(MENISCUS_OBSERVABLES))
     scene.info["kwargs"] = kw
     return scene
