@@ -242,6 +242,8 @@ def main():
     data["machine"] = machine_info()
     for name in names:
         case = run_case(name, args.dx, args.t_end, args.n_records, args.time_steps, args.max_density_error)
+        data = json.loads(OUT.read_text()) if OUT.exists() else data  # another run may have written meanwhile
+        data["machine"] = machine_info()
         data["cases"] = [c for c in data["cases"] if (c["case"], c["dx"]) != (name, case["dx"])] + [case]
         OUT.parent.mkdir(parents=True, exist_ok=True)
         OUT.write_text(json.dumps(data, indent=1))
