@@ -60,12 +60,14 @@ class Limits:
 
     max_density_error  bound on max|ρ/ρ0 − 1| of fluid particles; None: `density_bound`'s rule.
     ke_factor          kinetic-energy blow-up factor over max(E_ref, E_seen).
-    wall_margin        tolerated depth (in dx) of a fluid particle inside a wall, φ(x) <= wall_margin·dx.
+    wall_margin        tolerated depth (in dx) of a fluid particle inside a wall, φ(x) <= wall_margin·dx:
+                       by default dx/2, the depth of the first wall layer (where walls of two members
+                       meet, a corner, a fluid particle may graze the surface between their particles).
     """
 
     max_density_error: float | None = None
     ke_factor: float = 100.0
-    wall_margin: float = 0.0
+    wall_margin: float = 0.5
 
     def __post_init__(self):
         if self.max_density_error is not None and not (

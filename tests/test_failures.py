@@ -144,15 +144,15 @@ def test_channel_at_rest_is_not_flagged(channel):
 def test_wall_penetration_bottom(channel):
     dt = float(channel.params.dt)
     bottom = int(np.argmin(np.where(np.asarray(channel.particles.is_wall), np.inf, np.asarray(channel.state.position)[:, 1])))
-    # 0.75 dx in one step: from y = dx/2 to y = -dx/4, below the wall surface y = 0
-    start = _kicked(channel, bottom, (0.0, -0.75 * DX / dt))
+    # 1.25 dx in one step: from y = dx/2 to y = -3dx/4, deeper than the first wall row (the margin dx/2)
+    start = _kicked(channel, bottom, (0.0, -1.25 * DX / dt))
     with pytest.raises(sphjax.SimulationError) as exc:
         sphjax.simulate(channel, 5 * dt, n_records=1, initial_state=start)
     e = exc.value
     assert e.cause == "wall_penetration" and e.step == 1
     assert e.worst[0]["worst"][0][0] == bottom
-    assert f"#{bottom} (depth 0.0125 = 0.25 dx at (" in str(e)
-    assert "up to 0.0125 = 0.25 dx beyond its surface (allowed depth wall_margin·dx = 0)" in str(e)
+    assert f"#{bottom} (depth 0.0375 = 0.75 dx at (" in str(e)
+    assert "up to 0.0375 = 0.75 dx beyond its surface (allowed depth wall_margin·dx = 0.025)" in str(e)
     _assert_good(e.result.state)
     assert float(e.result.state.time) == 0.0
 
@@ -161,11 +161,11 @@ def test_wall_penetration_lid(channel):
     dt = float(channel.params.dt)
     fluid_y = np.where(np.asarray(channel.particles.is_wall), -np.inf, np.asarray(channel.state.position)[:, 1])
     top = int(np.argmax(fluid_y))
-    start = _kicked(channel, top, (0.0, 0.75 * DX / dt))
+    start = _kicked(channel, top, (0.0, 1.25 * DX / dt))
     with pytest.raises(sphjax.SimulationError) as exc:
         sphjax.simulate(channel, 5 * dt, n_records=1, initial_state=start)
     assert exc.value.cause == "wall_penetration" and exc.value.worst[0]["worst"][0][0] == top
-    assert "inside a wall, up to 0.0125 = 0.25 dx" in str(exc.value)
+    assert "inside a wall, up to 0.0375 = 0.75 dx" in str(exc.value)
 
 
 def test_leaving_the_domain(channel):
@@ -252,14 +252,14 @@ def _assert_penetration_caught(scene, index, target, depth):
 @pytest.mark.parametrize("alpha", [0.0, 30.0, 90.0, 135.0])
 def test_penetration_check_works_for_any_wall_orientation(alpha):
     """A single plane wall through (0.5, 0.5) with normal at angle α: fluid particles on its fluid
-    side pass, one pushed (1/4) dx into the solid fails, and only beyond wall_margin."""
+    side pass, one pushed (3/4) dx into the solid fails, and only beyond wall_margin."""
     n = np.array([math.cos(math.radians(alpha)), math.sin(math.radians(alpha))])
     t = np.array([-n[1], n[0]])
     point = np.array([0.5, 0.5])
     fluid = point + DX * np.array([[a + 0.5 * b, b + 0.5] for a in range(-6, 7) for b in range(4)]) @ np.stack([t, n])
     wall = point + DX * np.array([[a + 0.5, -(b + 0.5)] for a in range(-6, 7) for b in range(3)]) @ np.stack([t, n])
     scene = _solid_scene(Plane(tuple(point), tuple(n)), fluid, wall)
-    _assert_penetration_caught(scene, 0, point - 0.25 * DX * n, 0.25 * DX)
+    _assert_penetration_caught(scene, 0, point - 0.75 * DX * n, 0.75 * DX)
 
 
 def _rings(centre, radii):
@@ -275,7 +275,7 @@ def _rings(centre, radii):
 @pytest.mark.parametrize("concave", [False, True])
 def test_penetration_check_on_a_curved_wall(concave):
     """A fibre (Disc) and a pipe (Box − Disc) of radius 0.3: rings of fluid on the fluid side
-    pass; one fluid particle moved 0.3 dx into the solid along the local normal is caught, with
+    pass; one fluid particle moved 0.7 dx into the solid along the local normal is caught, with
     its depth, whatever its angle."""
     centre, radius = np.array([0.5, 0.5]), 0.3
     inward = np.arange(3) + 0.5
@@ -288,8 +288,8 @@ def test_penetration_check_on_a_curved_wall(concave):
     scene = _solid_scene(solid, fluid, wall)
     index = 5  # on the ring next to the wall, at an oblique angle
     u = (fluid[index] - centre) / np.linalg.norm(fluid[index] - centre)
-    target = centre + (radius + (0.3 if concave else -0.3) * DX) * u
-    _assert_penetration_caught(scene, index, target, 0.3 * DX)
+    target = centre + (radius + (0.7 if concave else -0.7) * DX) * u
+    _assert_penetration_caught(scene, index, target, 0.7 * DX)
 
 
 def test_wall_penetration_of_a_fibre_in_simulate():
@@ -301,12 +301,12 @@ def test_wall_penetration_of_a_fibre_in_simulate():
     dt = float(scene.params.dt)
     index = 5
     u = (fluid[index] - centre) / np.linalg.norm(fluid[index] - centre)
-    start = _kicked(scene, index, -u * 0.75 * DX / dt)  # from 0.5 dx outside to 0.25 dx inside
+    start = _kicked(scene, index, -u * 1.25 * DX / dt)  # from 0.5 dx outside to 0.75 dx inside
     with pytest.raises(sphjax.SimulationError) as exc:
         sphjax.simulate(scene, 5 * dt, n_records=1, initial_state=start)
     e = exc.value
     assert e.cause == "wall_penetration" and e.step == 1 and e.worst[0]["worst"][0][0] == index
-    assert "0.25 dx beyond its surface" in str(e)
+    assert "0.75 dx beyond its surface" in str(e)
 
 
 def test_scene_without_scales_is_refused(channel):

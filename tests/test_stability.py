@@ -81,7 +81,7 @@ def test_particle_pushed_through_the_sessile_lid():
     dt = float(scene.params.dt)
     y = np.where(np.asarray(scene.particles.is_wall), -np.inf, np.asarray(scene.state.position)[:, 1])
     top = int(np.argmax(y))
-    start = scene.state.replace(velocity=scene.state.velocity.at[top].set(jnp.asarray([0.0, 0.75 * DX / dt])))
+    start = scene.state.replace(velocity=scene.state.velocity.at[top].set(jnp.asarray([0.0, 1.25 * DX / dt])))
     with pytest.raises(sphjax.SimulationError) as exc:
         sphjax.simulate(scene, T_END, n_records=N_RECORDS, initial_state=start)
     e = exc.value
