@@ -77,7 +77,7 @@ def test_inclined_drop_validation():
         inclined_drop(incline=91.0)
     with pytest.raises(ValueError, match="incline"):
         inclined_drop(incline=-5.0)
-    with pytest.raises(ValueError, match="outer walls"):
+    with pytest.raises(ValueError, match="side walls or lid"):
         inclined_drop(box_width=1.2, box_height=1.2)
     with pytest.raises(ValueError, match="box_width"):
         inclined_drop(box_width=3.01)

@@ -3,13 +3,18 @@ stays axis-aligned, the wall is a `geometry.Plane` at α, so the equilibrium is 
 of `theory.circular_cap` rotated with the wall, and any difference from the α = 0 drop is the
 lattice's doing (the wall particles' rows, the jagged fluid edge along the wall).
 
-Layout: a closed square-lattice box (no axis periodic) whose outer walls are the solid outside
-it, ``~Box``, with the inclined plane through the box's middle; the drop stands on the plane in
-the middle, far from the outer walls. A periodic channel cannot hold the inclined wall: the
-plane would have to leave the box where it enters the periodic image, which on an axis-aligned
-lattice happens only for rational tan α and commensurate box sides. The outer walls carry the
-same wall tensions as the plane; they touch only the ambient, and a uniform wall tension under
-one phase exerts no tangential force.
+Layout: a closed container that turns with the wall: the rectangle box_width × box_height of
+the wall's frame (s along the wall, z above it), its floor the inclined wall, its sides and lid
+planes at right angles to it (`geometry.Plane` ×4, a union), the drop standing on the floor's
+middle, far from the other walls. The planes' points are offset by Δx/2 along their surfaces so
+that the rows of all four lie on one lattice turned by α: the container's corners are tiled
+like the channel's, with no gap between the rows of two walls (a container along the lattice
+axes around an inclined floor would meet it at an acute corner, where the rows of the two
+leave a gap that fluid leaks through). The fluid is the axis-aligned lattice cut by the four
+walls. A periodic channel cannot hold the inclined wall: the plane would have to leave the box
+where it enters the periodic image, which on an axis-aligned lattice happens only for rational
+tan α and commensurate box sides. The other walls carry the same wall tensions as the floor;
+they touch only the ambient, and a uniform wall tension under one phase exerts no tangential force.
 """
 from __future__ import annotations
 
@@ -83,17 +88,31 @@ def _cap_outline(foot, tangent, normal, cap: dict, n: int = 65) -> np.ndarray:
     return np.asarray(foot) + s[:, None] * np.asarray(tangent) + z[:, None] * np.asarray(normal)
 
 
-def _check_clear(builder: str, what: str, points, lo, hi, clearance: float):
-    """ValueError unless every point of ``points[N, 2]`` lies at least ``clearance`` inside [lo, hi]."""
-    gap = float(np.min(np.minimum(points - np.asarray(lo), np.asarray(hi) - points)))
+def _check_clear(builder: str, what: str, points, walls, clearance: float):
+    """ValueError unless every point of ``points[N, 2]`` lies at least ``clearance`` from the solid
+    ``walls`` (the drop on the floor excepted: its distance from the floor is not checked)."""
+    import jax.numpy as jnp
+    others = geometry.Union(geometry.components(walls)[1:])
+    gap = float(-np.max(np.asarray(others.signed_distance(jnp.asarray(points)))))
     if gap < clearance:
-        raise ValueError(f"{builder}: the {what} comes within {gap:.4g} of the outer walls of the box "
-                         f"{tuple(hi)}; it must keep two kernel cutoffs ({clearance:.4g}) away: enlarge "
-                         f"box_width/box_height or shrink the drop")
+        raise ValueError(f"{builder}: the {what} comes within {gap:.4g} of the container's side walls or lid; it "
+                         f"must keep two kernel cutoffs ({clearance:.4g}) away: enlarge box_width/box_height or "
+                         f"shrink the drop")
+
+
+def container(foot, tangent, normal, width: float, height: float, dx: float):
+    """The solid around the ``width × height`` rectangle of the wall's frame standing on ``foot``:
+    floor, lid and the two sides as planes (floor first), each plane's point Δx/2 from the
+    rectangle's corner along its surface so that their rows lie on one lattice turned with the wall."""
+    f, t, n = (np.asarray(v, dtype=float) for v in (foot, tangent, normal))
+    half = 0.5 * dx
+    planes = ((f + half * t, n), (f + height * n + half * t, -n),
+              (f - 0.5 * width * t + half * n, t), (f + 0.5 * width * t + half * n, -t))
+    return geometry.Union(tuple(geometry.Plane(tuple(p), tuple(v)) for p, v in planes))
 
 
 @scene_builder
-def inclined_drop(*, incline=0.0, width=1.0, height=0.5, start="rectangle", box_width=3.0, box_height=3.0,
+def inclined_drop(*, incline=0.0, width=1.0, height=0.5, start="rectangle", box_width=3.0, box_height=1.5,
                   sigma_12=D.SIGMA, sigma_1w=0.0, sigma_2w=0.0, dx=1 / 30, h_factor=D.H_FACTOR, rho_drop=D.DENSITY,
                   rho_ambient=D.DENSITY, eta_drop=D.VISCOSITY, eta_ambient=D.VISCOSITY, contact_line=D.CONTACT_LINE,
                   no_slip=D.NO_SLIP, kernel=D.KERNEL, dtype=D.DTYPE, dt=None, dt_factor=D.DT_FACTOR, chi=None,
@@ -103,15 +122,14 @@ def inclined_drop(*, incline=0.0, width=1.0, height=0.5, start="rectangle", box_
 
     incline      α in degrees, 0–90: the wall's normal into the fluid is n = (−sin α, cos α), its
                  tangent t = (cos α, sin α); α = 0 is the floor of `sessile_drop`, α = 90° a wall
-                 on the drop's right. The plane passes through the foot, the lattice corner
-                 nearest the box's middle, where the drop stands.
+                 on the drop's right. The plane passes through the foot (0, 0), where the drop stands.
     width, height, start   the start, as in `sessile_drop`: "rectangle" (width × height standing
                  on the wall, rotated with it), "tall" (width/2 × 2 height), "flat" (2 width ×
                  height/2), or "cap" (the Young angle's cap of area width·height); the fluid
                  lattice points inside it are the drop (its area is within a lattice perimeter of
                  the shape's: the lattice is not rotated).
-    box_width, box_height   the closed box (whole numbers of dx) whose outside is solid; the start
-                 and the equilibrium cap must keep two kernel cutoffs (6h) from its sides.
+    box_width, box_height   the container along and across the wall (whole numbers of dx); the
+                 start and the equilibrium cap must keep two kernel cutoffs (6h) from its sides and lid.
     sigma_12, sigma_1w, sigma_2w   surface tensions, Young: cos θ = (σ²ʷ − σ¹ʷ)/σ¹² (θ in the drop);
                  the outer walls carry the same σ¹ʷ, σ²ʷ.
     The other parameters are those of `sessile_drop` (square lattice only: the fluid is the
@@ -134,10 +152,17 @@ def inclined_drop(*, incline=0.0, width=1.0, height=0.5, start="rectangle", box_
     if start not in START_SHAPES:
         raise ValueError(f"inclined_drop: start must be one of {START_SHAPES}, got {start!r}")
     nx, ny = cells("box_width", box_width, dx), cells("box_height", box_height, dx)
+    if nx % 2:
+        raise ValueError(f"inclined_drop: box_width={box_width} must be an even number of dx={dx} (the drop stands "
+                         f"in its middle), got {nx}")
     alpha = math.radians(float(incline))
     tangent, normal = (math.cos(alpha), math.sin(alpha)), (-math.sin(alpha), math.cos(alpha))
-    foot = (round(nx / 2) * dx, round(ny / 2) * dx)
-    lo, hi = (0.0, 0.0), (nx * dx, ny * dx)
+    foot = (0.0, 0.0)
+    walls = container(foot, tangent, normal, nx * dx, ny * dx, dx)
+    corners = np.array([[s * t_ + z * n_ for t_, n_ in zip(tangent, normal)]
+                        for s in (-nx * dx / 2, nx * dx / 2) for z in (0.0, ny * dx)])
+    lo = tuple(math.floor(v / dx - 1e-9) * dx for v in corners.min(axis=0))  # the lattice box around the container
+    hi = tuple(math.ceil(v / dx + 1e-9) * dx for v in corners.max(axis=0))
     clearance = 6.0 * h_factor * dx
     if start == "cap":
         cap0 = theory.circular_cap(width * height, young)
@@ -152,15 +177,14 @@ def inclined_drop(*, incline=0.0, width=1.0, height=0.5, start="rectangle", box_
     if w < dx or hgt < dx:
         raise ValueError(f"inclined_drop: the {start} start ({w:.4g} × {hgt:.4g}) must be at least dx={dx} in each "
                          f"direction")
-    _check_clear("inclined_drop", f"{start} start", outline, lo, hi, clearance)
+    _check_clear("inclined_drop", f"{start} start", outline, walls, clearance)
 
-    walls = geometry.Plane(foot, normal) | ~geometry.Box(lo, hi)
     parts = particles_from_geometry(box=(lo, hi), dx=dx, walls=walls, h_factor=h_factor)
     n_drop = int(drop(parts.fluid).sum())
     area = n_drop * dx**2
     cap = theory.circular_cap(area, young)
     _check_clear("inclined_drop", f"equilibrium cap (θ = {young:.4g}°)", _cap_outline(foot, tangent, normal, cap),
-                 lo, hi, clearance)
+                 walls, clearance)
     info = {"area": area, "n_drop": n_drop, "young_angle": young, "theory": cap, "incline": float(incline),
             "foot": foot, "tangent": tangent, "normal": normal, "t_end": 7.0, "start": start, "start_size": (w, hgt)}
     return drop_scene("inclined_drop", kw, parts, walls, drop, length=cap["R"], info=info)
