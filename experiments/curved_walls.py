@@ -60,7 +60,7 @@ OUT = HERE / "results" / "curved_walls.json"
 AREA = 0.5
 INCLINE_ANGLES, INCLINES = (60, 90, 120), (0, 15, 30, 45)
 CIRCLE_ANGLES, RADII = (60, 120), (0.5, 1.0)
-SERIES = ("contact_angle", "contact_angles", "drop_height", "wetted_length", "penetration")
+SERIES = ("contact_angle", "contact_angles", "drop_height", "wetted_length", "penetration", "kinetic_energy")
 
 
 def wall_tensions(theta: float) -> tuple[float, float]:
@@ -143,7 +143,7 @@ def summary(scene, h: dict) -> dict:
     info = scene.info
     ref = info["theory"]
     out = {"young_angle": info["young_angle"], "area": info["area"]}
-    for key in ("contact_angle", "contact_angles", "drop_height", "wetted_length"):
+    for key in ("contact_angle", "contact_angles", "drop_height", "wetted_length", "kinetic_energy"):
         if key in h:
             mean, std = late_stats(t, h[key])
             out[key], out[key + "_std"] = mean, std
@@ -198,12 +198,14 @@ def plot(data: dict):
                         marker + "-", label=f"θ_Y = {theta}°, 1/{inv}")
         circ = [c for c in cases if c["case"].split("-")[0] in ("fibre", "pipe") and round(1 / c["dx"]) == inv]
         if circ:
-            x = np.arange(len(circ))
+            kinds = [f"{kind}-{theta}" for kind in ("fibre", "pipe") for theta in CIRCLE_ANGLES]
+            x = [kinds.index("-".join(c["case"].split("-")[:2])) + 0.1 * (inv - 25) / 5 for c in circ]
+            radii = sorted({c["kwargs"]["wall_radius"] for c in circ})
             bx.plot(x, [c["summary"]["contact_angle"] - c["summary"]["young_angle"] for c in circ], "o",
-                    label=f"angle − Young (°), 1/{inv}")
+                    label=f"angle − Young (°), 1/{inv}, R_c = {', '.join(f'{r:g}' for r in radii)}")
             bx.plot(x, [100 * (c["summary"]["drop_height"] / c["summary"]["wall_distance_theory"] - 1) for c in circ],
                     "x", label=f"height / theory − 1 (%), 1/{inv}")
-            bx.set_xticks(x, [c["case"] for c in circ], rotation=60, fontsize=7)
+            bx.set_xticks(range(len(kinds)), kinds)
     for c in cases:
         cx.plot(c["series"]["t"], np.asarray(c["series"]["penetration"]) / c["dx"], lw=0.8)
     ax.axhspan(-2, 2, color="0.9")
