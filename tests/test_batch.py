@@ -112,6 +112,7 @@ SHARDED = textwrap.dedent("""
 """)
 
 
+@pytest.mark.validation
 @pytest.mark.slow
 def test_sharded_sweep_equals_unsharded():
     env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2", JAX_PLATFORMS="cpu")

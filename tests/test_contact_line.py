@@ -31,6 +31,7 @@ def ninety_degree_runs():
     return runs
 
 
+@pytest.mark.validation
 @pytest.mark.slow
 def test_image_phase_removes_the_contact_line_currents(ninety_degree_runs):
     """Paper Fig. 5: the image method's drop kinetic energy is orders of magnitude lower.
@@ -59,6 +60,7 @@ def test_neutral_wall_keeps_ninety_degrees(ninety_degree_runs, method):
     assert angle == pytest.approx(90.0, abs=4.0)
 
 
+@pytest.mark.validation
 @pytest.mark.slow
 def test_on_the_hexagonal_lattice_with_wendland_c4_the_image_method_comes_to_rest():
     """The 90° drop started as its equilibrium semicircle (start="cap") on the hexagonal lattice
@@ -84,6 +86,7 @@ def test_on_the_hexagonal_lattice_with_wendland_c4_the_image_method_comes_to_res
     assert np.asarray(runs["image"]["contact_angle"])[-1] == pytest.approx(90.0, abs=1.0)
 
 
+@pytest.mark.validation
 @pytest.mark.slow
 @pytest.mark.parametrize("sigma_1w, sigma_2w", [(1.0, 0.5), (0.5, 1.0)])
 def test_wetting_and_non_wetting_angles(sigma_1w, sigma_2w):

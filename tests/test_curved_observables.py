@@ -183,6 +183,8 @@ def test_contact_points_are_ordered_along_the_wall():
     assert np.dot(points[1] - points[0], tangent) > 0
 
 
+@pytest.mark.slow
+@pytest.mark.validation
 def test_contact_angles_are_differentiable_on_a_fibre():
     scene, _, _ = _fibre(60.0)
 

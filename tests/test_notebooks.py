@@ -94,6 +94,7 @@ SWEEP = """dict(
         progress=False).history['contact_angle'][-1]))"""
 
 
+@pytest.mark.validation
 @pytest.mark.slow
 def test_sigma_sweep(monkeypatch, tmp_path):
     """The sweep's 2 × 2 grid of (σ¹ʷ, σ²ʷ) ∈ {0.3, 0.6}² at Δx = 1/10, t = 0.1: the Young angles
@@ -126,6 +127,7 @@ CALIBRATION = """dict(
           for k, f in fits.items()})"""
 
 
+@pytest.mark.validation
 @pytest.mark.slow
 def test_calibration(monkeypatch, tmp_path):
     """The calibration notebook at Δx = 1/10 with a 0.1-unit window from σ¹ʷ = σ²ʷ = 1:

@@ -24,6 +24,7 @@ def forward(scene):
     return sens.sensitivity(scene, T_END, method="window", window=WINDOW, mode="forward")
 
 
+@pytest.mark.validation
 @pytest.mark.slow
 def test_forward_equals_reverse(scene, forward):
     angle_r, grads_r = sens.sensitivity(scene, T_END, method="window", window=WINDOW, mode="reverse")

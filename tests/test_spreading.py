@@ -33,6 +33,7 @@ def spread():
     return scene, result, measured
 
 
+@pytest.mark.validation
 @pytest.mark.slow
 def test_heavy_drop_on_a_wall_takes_the_exact_sessile_shape(spread):
     """Height e and contact base 2a of the settled drop (means over t ∈ [2, 3]) against the exact

@@ -31,6 +31,7 @@ def test_laplace_jump_periodic_drop(rho_drop, rho_ambient):
     assert np.all(result.history["min_pressure"] > 0)
 
 
+@pytest.mark.validation
 @pytest.mark.slow
 def test_square_drop_relaxes_to_circle():
     """A square patch becomes a circle of the same area and its kinetic energy decays."""

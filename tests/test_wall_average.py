@@ -154,6 +154,7 @@ def test_mirror_average_needs_the_wall_mirror():
         sphjax.scenes.sessile_drop(contact_line="ghost")
 
 
+@pytest.mark.validation
 @pytest.mark.slow
 def test_the_mirror_average_is_differentiable():
     """d(contact angle)/d(wall tensions) through a short window with the mirror-point weights

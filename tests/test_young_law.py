@@ -48,6 +48,7 @@ def test_equal_wall_tensions_give_ninety_degrees(scene, equilibrated):
     assert ke[late].max() < 1e-3 * ke.max()
 
 
+@pytest.mark.validation
 @pytest.mark.slow
 def test_angle_derivatives_have_youngs_sign_and_size(scene, equilibrated):
     """Autodiff through a 3-unit window from the equilibrated 90° drop (`sensitivity`,
