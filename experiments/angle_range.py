@@ -21,20 +21,15 @@ import json
 import math
 import pathlib
 import platform
-import time
 
 import numpy as np
 
 import sphjax
+from _runs import simulate_kept, wall_tensions
 
 OUT = pathlib.Path(__file__).parent / "results" / "angle_range.json"
 AREA = 0.5
 STARTS = {"tall": 1.5, "flat": 0.6}  # start height / cap height
-
-
-def wall_tensions(theta: float) -> tuple[float, float]:
-    c = math.cos(math.radians(theta))
-    return 0.75 - c / 2, 0.75 + c / 2
 
 
 def run_case(theta: int, start: str, inv_dx: int, t_end: float) -> dict:
@@ -47,13 +42,7 @@ def run_case(theta: int, start: str, inv_dx: int, t_end: float) -> dict:
     s1w, s2w = wall_tensions(theta)
     scene = sphjax.scenes.sessile_drop(width=width, height=height, sigma_1w=s1w, sigma_2w=s2w, dx=dx,
                                        box_width=box_width, box_height=box_height)
-    started = time.time()
-    try:
-        result = sphjax.simulate(scene, t_end, n_records=48, progress=False)
-        failed = None
-    except sphjax.SimulationError as err:
-        result, failed = err.result, str(err)
-    wall = time.time() - started
+    result, failed, wall = simulate_kept(scene, t_end, n_records=48, progress=False)
     h = result.history
     late = h["t"] >= 0.75 * h["t"][-1]
     ref = scene.info["theory"]

@@ -55,17 +55,13 @@ from sphjax.scenes.inclined import inclined_drop
 HERE = pathlib.Path(__file__).parent
 sys.path.insert(0, str(HERE))
 from _machine import machine_info  # noqa: E402
+from _runs import simulate_kept, wall_tensions  # noqa: E402
 
 OUT = HERE / "results" / "curved_walls.json"
 AREA = 0.5
 INCLINE_ANGLES, INCLINES = (60, 90, 120), (0, 15, 30, 45)
 CIRCLE_ANGLES, RADII = (60, 120), (0.5, 1.0)
 SERIES = ("contact_angle", "contact_angles", "drop_height", "wetted_length", "penetration", "kinetic_energy")
-
-
-def wall_tensions(theta: float) -> tuple[float, float]:
-    c = math.cos(math.radians(theta))
-    return 0.75 - c / 2, 0.75 + c / 2
 
 
 def all_cases() -> dict:
@@ -159,14 +155,8 @@ def summary(scene, h: dict) -> dict:
 def run_case(name: str, inv_dx: int, t_end: float, n_records: int, time_steps: int,
              max_density_error: float | None = None) -> dict:
     scene = build(name, inv_dx)
-    started = time.time()
-    try:
-        result = sphjax.simulate(scene, t_end, n_records=n_records, progress=False, max_density_error=max_density_error,
-                                 observables={"penetration": penetration})
-        failed = None
-    except sphjax.SimulationError as err:
-        result, failed = err.result, str(err)
-    wall = time.time() - started
+    result, failed, wall = simulate_kept(scene, t_end, n_records=n_records, progress=False,
+                                         max_density_error=max_density_error, observables={"penetration": penetration})
     h = {k: np.asarray(v) for k, v in result.history.items()}
     case = {"case": name, "dx": 1.0 / inv_dx, "t_end": float(h["t"][-1]), "failed": failed,
             "max_density_error": max_density_error,

@@ -27,11 +27,11 @@ import argparse
 import json
 import pathlib
 import platform
-import time
 
 import numpy as np
 
 import sphjax
+from _runs import simulate_kept
 from sphjax.kernels import KERNELS
 from sphjax.model import CONTACT_LINE_TREATMENTS
 from sphjax.scenes.base import LATTICES
@@ -66,13 +66,7 @@ def run_case(angle: int, start: str, dx: float, t_end: float, contact_line: str 
                                        contact_line=contact_line, no_slip=no_slip, h_factor=h_factor,
                                        lattice=lattice, kernel=kernel,
                                        box_width=3.0, box_height=1.5)  # room for the tall and flat starts
-    started = time.time()
-    try:
-        result = sphjax.simulate(scene, t_end, n_records=40, progress=False)
-        failed = None
-    except sphjax.SimulationError as err:
-        result, failed = err.result, str(err)
-    wall = time.time() - started
+    result, failed, wall = simulate_kept(scene, t_end, n_records=40, progress=False)
     h = result.history
     late = h["t"] >= 0.75 * h["t"][-1]
     ke = h["kinetic_energy"][:, 0]
